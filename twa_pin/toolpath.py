@@ -15,7 +15,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .errors import InputError
 
@@ -131,9 +130,7 @@ class ToolPath:
             raise InputError(f"part frame must be a 4x4 transform, got shape {m.shape}")
         r, o = m[:3, :3], m[:3, 3]
         x_ref = None if self.x_ref is None else self.x_ref @ r.T
-        return ToolPath(
-            self.t, self.p @ r.T + o, self.e @ r.T, x_ref, self.name, dict(self.meta)
-        )
+        return ToolPath(self.t, self.p @ r.T + o, self.e @ r.T, x_ref, self.name, dict(self.meta))
 
     def repeated(self, turns: int) -> ToolPath:
         """A closed path run ``turns`` times back to back (the last sample of a turn is dropped
