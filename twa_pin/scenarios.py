@@ -1,0 +1,896 @@
+"""The thesis's reference tasks as ready-made tool paths (SPEC §3).
+
+Each generator returns a :class:`Scenario`: the robot (catalogue name), the tool transform
+``A_tool`` (flange → tool, 4×4, [m]), one turn of the tool path **in the robot base frame**
+(already mapped through the part frame), default weights ``w`` and ``k`` of the secondary
+task ``h = diag(w)(θ̄ − θ) + K ω_ps (θ_Ts − θ)`` (eqs 3.31, 4.9) and the number of turns the
+thesis runs. The thesis leaves much out (CATIA paths, tool lengths, part sizes); every
+generator says what was reconstructed, and why, in ``Scenario.description``.
+
+All paths are deterministic functions of their parameters. Conventions: SI units, tool axis
+``e`` = z axis of the tool frame (SPEC §2), ``x_ref`` only used by the non-redundant baseline.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import InputError
+from .frames import as_transform, rot_x, rot_y, rot_z, transform
+from .toolpath import ToolPath
+
+__all__ = [
+    "SADDLE_DEFAULT_INCLINATION",
+    "SADDLE_PRINTED_LENGTH",
+    "SCENARIOS",
+    "Scenario",
+    "get_scenario",
+    "m16_sphere_milling",
+    "m16_tilted_tool",
+    "m710_rectangle_perp",
+    "m710_saddle_weld",
+    "m710_tool60",
+    "puma_circle",
+    "saddle_curve",
+    "saddle_inclination_for_length",
+    "saddle_length",
+    "sphere_polygon",
+]
+
+#: Length of the saddle weld Λ₃ printed at L1654 [m].
+SADDLE_PRINTED_LENGTH = 1.829
+#: Inclination between the two cylinder axes [rad] that gives the printed 1829 mm
+#: (radii 400/250 mm); found with :func:`saddle_inclination_for_length`, ≈ 52.833°.
+SADDLE_DEFAULT_INCLINATION = 0.9221091506
+#: Period of one saddle turn [s]: the near-singular instants 61 s and 194 s (L1680, eq 3.33)
+#: are one turn apart.
+SADDLE_DEFAULT_PERIOD = 133.0
+#: Part frame of the saddle weld in the M-710iC/50 base frame, eq 3.30 (mm → m).
+M710_PART_FRAME = transform(None, [1.150, 0.200, -0.200])
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One reference task: robot, tool, path and default weights.
+
+    Attributes:
+        name: registry name, e.g. ``"puma_circle"``.
+        robot: robot catalogue name: ``"puma500"``, ``"fanuc_m16ib"`` or ``"fanuc_m710ic50"``.
+        tool: ``A_tool``, flange → tool homogeneous transform, shape ``(4, 4)`` [m]; its z
+            column is the tool symmetry axis ``e`` in flange coordinates.
+        path: **one turn** of the tool path in the robot base frame (part frame applied);
+            use :meth:`full_path` for ``turns`` turns back to back.
+        part_frame: pose of the part frame in the robot base frame, shape ``(4, 4)`` [m].
+        w: default joint-limit weights, shape ``(6,)``, or ``None`` (the solver's default).
+        k: default singularity weights, shape ``(6,)``, or ``None`` (no singularity term).
+        q0: suggested start / reference posture, shape ``(6,)`` [rad], or ``None``.
+        turns: number of consecutive turns the thesis runs.
+        description: what was taken from the thesis, what was reconstructed and why.
+        joint_limits: per-joint limit overrides ``{joint index 1..6: (min, max)}`` [rad] that
+            the thesis uses for this task only, or ``None`` (use the robot's table).
+    """
+
+    name: str
+    robot: str
+    tool: np.ndarray
+    path: ToolPath
+    part_frame: np.ndarray
+    w: np.ndarray | None
+    k: np.ndarray | None
+    q0: np.ndarray | None
+    turns: int
+    description: str
+    joint_limits: dict[int, tuple[float, float]] | None = field(default=None)
+
+    def full_path(self) -> ToolPath:
+        """The path run ``turns`` times back to back (:meth:`ToolPath.repeated`)."""
+        return self.path.repeated(self.turns) if self.turns > 1 else self.path
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _positive(value: float, what: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(v) or v <= 0:
+        raise InputError(f"{what} must be positive and finite, got {value!r}")
+    return v
+
+
+def _count(value: int, what: str, minimum: int) -> int:
+    if isinstance(value, bool) or int(value) != value or int(value) < minimum:
+        raise InputError(f"{what} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _weights(value: ArrayLike | None, what: str) -> np.ndarray | None:
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise InputError(f"{what} must be 6 finite non-negative numbers, got {value!r}")
+    return v
+
+
+def _uniform_parameter(curve: Callable[[np.ndarray], np.ndarray], count: int) -> np.ndarray:
+    """Parameters ``φ`` in [0, 2π] of ``count`` equal arc-length steps of a closed curve.
+
+    ``curve(φ)`` maps angles ``(M,)`` to points ``(M, 3)``; the arc length is measured on a
+    dense polyline (20000 steps) and inverted by interpolation, so the returned points
+    ``curve(φ)`` lie exactly on the curve. Returns ``(count + 1,)`` with ``φ[-1] = 2π``.
+    """
+    phi = np.linspace(0.0, 2.0 * math.pi, 20001)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve(phi), axis=0), axis=1))])
+    return np.interp(np.linspace(0.0, s[-1], count + 1), s, phi)
+
+
+def _constant_speed_times(p: np.ndarray, speed: float) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)]) / speed
+
+
+# --------------------------------------------------------------------------- PUMA 500
+
+
+def puma_circle(period: float = 285.0, samples: int = 285, turns: int = 2) -> Scenario:
+    """PUMA 500 pipe-to-bride weld, trajectory Λ₁ (§3.3, L1390–1500).
+
+    Tool ``A_tool`` of eq 3.14 (Rx(π/6), offset (0, 0.1, 0.501) m); position of eq 3.15,
+    ``p = [0.1 cos ωt, 0.6 + 0.1 sin ωt, −0.59]`` [m], orientation ``Q = Rz(α) Rx(β)``
+    with ``α = π/2 + ωt``, ``β = −3π/4``, ``ω = 2π/T`` (SPEC §2 fixes the typo of L1445).
+    The tool axis is ``e = Q k`` (z of the desired tool frame) and ``x_ref`` is Q's x column.
+
+    Args:
+        period: T, duration of one turn [s] (eq 3.15: 285 s).
+        samples: number of segments per turn (``samples + 1`` points, last = first).
+        turns: consecutive turns (the thesis runs two, Figs 3.2–3.4).
+
+    Returns:
+        The scenario; ``q0`` is θ₀ of eq 3.18.
+    """
+    period = _positive(period, "period")
+    samples = _count(samples, "samples", 3)
+    turns = _count(turns, "turns", 1)
+    t = np.linspace(0.0, period, samples + 1)
+    wt = 2.0 * math.pi / period * t
+    p = np.stack([0.1 * np.cos(wt), 0.6 + 0.1 * np.sin(wt), np.full_like(wt, -0.59)], axis=1)
+    q = np.stack([rot_z(math.pi / 2 + a) @ rot_x(-3.0 * math.pi / 4) for a in wt])
+    tool = transform(rot_x(math.pi / 6), [0.0, 0.1, 0.501])
+    path = ToolPath(
+        t,
+        p,
+        q[:, :, 2],
+        q[:, :, 0],
+        name="puma_circle",
+        meta={
+            "scenario": "puma_circle",
+            "period_s": period,
+            "samples": samples,
+            "radius_m": 0.1,
+            "length_m": 2 * math.pi * 0.1,
+            "beta_rad": -3 * math.pi / 4,
+            "equations": "3.14, 3.15 (Q = Rz(alpha) Rx(beta)), 3.18",
+        },
+    )
+    description = (
+        "PUMA 500 pipe weld, thesis §3.3 (L1390-1500). Tool: eq 3.14. Path: circle of eq 3.15, "
+        "radius 0.1 m centred (0, 0.6, -0.59) m in the base frame, T = 285 s per turn, two "
+        "turns. Orientation Q = Rz(alpha) Rx(beta), alpha = pi/2 + w t, beta = -3pi/4: the "
+        "printed Q23 = cos(a)cos(b) (L1445) is a typo for -cos(a)sin(b) (SPEC §2). Tool axis "
+        "e = Q k (z of the tool frame, SPEC §2, not the flange z of eq 3.16); x_ref = Q's x "
+        "column so the non-redundant baseline (eq 2.24) tracks the full printed Q. q0 = theta_0 "
+        "of eq 3.18 (also the reference posture of h, eq 3.17). The thesis gives no PUMA "
+        "joint limits and no numeric W (eq 3.10 needs limits), so w = None: the solver's "
+        "range-normalised preset with published PUMA 560 limits applies."
+    )
+    return Scenario(
+        name="puma_circle",
+        robot="puma500",
+        tool=tool,
+        path=path,
+        part_frame=np.eye(4),
+        w=None,
+        k=None,
+        q0=np.array([math.pi / 2, -math.pi / 3, math.pi, math.pi / 4, math.pi / 3, math.pi]),
+        turns=turns,
+        description=description,
+    )
+
+
+# --------------------------------------------------------------------------- M-16iB sphere
+
+
+def _unit_from_angles(polar: float, azimuth: float) -> np.ndarray:
+    return np.array(
+        [
+            math.sin(polar) * math.cos(azimuth),
+            math.sin(polar) * math.sin(azimuth),
+            math.cos(polar),
+        ]
+    )
+
+
+def _slerp(n0: np.ndarray, n1: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Great-circle interpolation between unit vectors, ``s`` in [0, 1] → ``(len(s), 3)``."""
+    omega = math.acos(max(-1.0, min(1.0, float(n0 @ n1))))
+    if omega < 1e-12:
+        return np.tile(n0, (len(s), 1))
+    a = np.sin((1.0 - s) * omega) / math.sin(omega)
+    b = np.sin(s * omega) / math.sin(omega)
+    return a[:, None] * n0 + b[:, None] * n1
+
+
+DEFAULT_SPHERE_CORNERS = tuple((0.6, math.radians(a)) for a in (45.0, 135.0, 225.0, 315.0))
+
+
+def sphere_polygon(
+    centre: ArrayLike,
+    radius: float,
+    corners: Sequence[tuple[float, float]],
+    period: float,
+    samples_per_edge: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A closed spherical polygon with great-circle edges and a sine speed profile.
+
+    Along each edge the arc-length fraction is ``s(τ) = (1 − cos πτ)/2`` for ``τ`` in [0, 1]
+    uniform in time, i.e. the speed ``∝ sin πτ`` is zero at the corners and largest mid-edge
+    (L1592). Edge durations are proportional to their arc lengths (equal peak speeds).
+
+    Args:
+        centre: sphere centre, shape ``(3,)`` [m].
+        radius: sphere radius [m].
+        corners: ``(polar, azimuth)`` [rad] of each corner, measured from the sphere's +z pole
+            (polar) and about z from +x (azimuth); at least 3.
+        period: duration of one turn [s].
+        samples_per_edge: time steps per edge.
+
+    Returns:
+        ``(t, p, n, corner_index)``: times ``(N,)`` [s], positions ``(N, 3)`` [m], outward unit
+        normals ``(N, 3)`` and the sample index of each corner ``(len(corners) + 1,)``; the
+        last sample repeats the first.
+    """
+    c = np.asarray(centre, dtype=float).reshape(3)
+    units = [_unit_from_angles(float(pa), float(az)) for pa, az in corners]
+    units.append(units[0])
+    arcs = np.array(
+        [math.acos(np.clip(a @ b, -1.0, 1.0)) for a, b in zip(units[:-1], units[1:], strict=True)]
+    )
+    if np.any(arcs < 1e-9) or np.any(arcs > math.pi - 1e-6):
+        raise InputError("sphere corners: consecutive corners must be distinct, not antipodal")
+    durations = period * arcs / arcs.sum()
+    tau = np.arange(samples_per_edge) / samples_per_edge
+    s = 0.5 * (1.0 - np.cos(math.pi * tau))
+    ts, ns, idx, t0 = [], [], [], 0.0
+    for i, dur in enumerate(durations):
+        idx.append(i * samples_per_edge)
+        ts.append(t0 + dur * tau)
+        ns.append(_slerp(units[i], units[i + 1], s))
+        t0 += dur
+    idx.append(len(durations) * samples_per_edge)
+    t = np.concatenate(ts + [[period]])
+    n = np.vstack(ns + [units[0][None, :]])
+    return t, c + radius * n, n, np.array(idx)
+
+
+def m16_sphere_milling(
+    centre: ArrayLike = (1.1, 0.0, 0.1),
+    radius: float = 0.2,
+    corners: Sequence[tuple[float, float]] = DEFAULT_SPHERE_CORNERS,
+    period: float = 50.0,
+    samples_per_edge: int = 50,
+    turns: int = 2,
+) -> Scenario:
+    """Fanuc M-16iB sphere-edge milling, trajectory Λ₂ (§3.4, L1544–1632).
+
+    Tool of eq 3.26 (``Ry(−β)`` with β = −0.4398 rad, offset (−0.0785, 0, 0.154) m); a
+    spherical polygon (the CATIA path is not printed) on a sphere in front of the robot, the
+    tool axis along the inward surface normal ``e = (c − p)/r`` (a milling tool pressed on a
+    convex part), sine speed profile per edge, T = 50 s per turn; W of eq 3.28, θ₀ = 0.
+
+    Args:
+        centre: sphere centre in the base frame [m] (default 1.1 m in front, 0.1 m above the
+            base, i.e. 0.43 m below the shoulder (b₁ = 0.525 m, Table 3.3)).
+        radius: sphere radius [m].
+        corners: ``(polar, azimuth)`` [rad] of the corners from the sphere's top (+z) pole;
+            default a spherical square 0.6 rad (34°) from the top at azimuths 45°, 135°…
+        period: duration of one turn [s].
+        samples_per_edge: time steps per edge.
+        turns: consecutive turns (two in Fig. 3.6).
+    """
+    centre = np.asarray(centre, dtype=float).reshape(-1)
+    if centre.shape != (3,) or not np.all(np.isfinite(centre)):
+        raise InputError(f"centre must be 3 finite numbers [m], got {centre.tolist()}")
+    radius = _positive(radius, "radius")
+    period = _positive(period, "period")
+    samples_per_edge = _count(samples_per_edge, "samples_per_edge", 2)
+    turns = _count(turns, "turns", 1)
+    corners = tuple((float(a), float(b)) for a, b in corners)
+    if len(corners) < 3:
+        raise InputError(f"corners: a polygon needs at least 3 corners, got {len(corners)}")
+    t, p, n, idx = sphere_polygon(centre, radius, corners, period, samples_per_edge)
+    beta = -0.4398
+    tool = transform(rot_y(-beta), [-0.0785, 0.0, 0.154])
+    path = ToolPath(
+        t,
+        p,
+        -n,
+        name="m16_sphere_milling",
+        meta={
+            "scenario": "m16_sphere_milling",
+            "centre_m": centre.tolist(),
+            "radius_m": radius,
+            "corners_rad": [list(c) for c in corners],
+            "corner_index": idx.tolist(),
+            "period_s": period,
+            "samples_per_edge": samples_per_edge,
+            "length_m": float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))),
+            "tool_beta_rad": beta,
+            "equations": "3.26, 3.28, 3.29",
+        },
+    )
+    description = (
+        "Fanuc M-16iB sphere-edge milling, thesis §3.4 (L1544-1632). Tool: eq 3.26, "
+        "beta = -0.4398 rad (tool axis 25.2 deg from the flange z). The CATIA path (Fig. 3.5) "
+        "is not printed: reconstructed as a spherical polygon with great-circle edges on a "
+        f"sphere of radius {radius} m centred {centre.tolist()} m in the base frame, corners "
+        f"(polar, azimuth from the top pole) {[tuple(round(x, 4) for x in c) for c in corners]} "
+        "rad. The tool axis is the inward surface normal (into the sphere, as a milling tool "
+        "on a convex part), 'always normal to the sphere surface' (L1590). Speed follows a "
+        "sine per edge (L1592): s(tau) = (1 - cos(pi tau))/2, zero speed at corners. "
+        f"T = {period} s per turn (L1590), edge times proportional to arc length. The sphere "
+        "sits 1.1 m in front, 0.43 m below the shoulder, within reach of the M-16iB (upper arm "
+        "0.77 m, forearm 0.747 m) with the wrist above the part. w = W of eq 3.28, "
+        "q0 = theta_0 = 0 (eq 3.29), two turns (Fig. 3.6)."
+    )
+    return Scenario(
+        name="m16_sphere_milling",
+        robot="fanuc_m16ib",
+        tool=tool,
+        path=path,
+        part_frame=np.eye(4),
+        w=np.array([0.10, 0.12, 0.10, 0.10, 0.10, 0.10]),
+        k=None,
+        q0=np.zeros(6),
+        turns=turns,
+        description=description,
+    )
+
+
+# --------------------------------------------------------------------------- M-710 saddle
+
+
+def _saddle_axes(inclination: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Axis ``a₁`` of the 400 mm cylinder (part x), axis ``a₂`` of the 250 mm branch and two
+    unit vectors ``u, v`` completing ``a₂`` to a right-handed frame (``u`` in the x–z plane)."""
+    a1 = np.array([1.0, 0.0, 0.0])
+    ci, si = math.cos(inclination), math.sin(inclination)
+    a2 = np.array([-ci, 0.0, si])
+    u = np.array([si, 0.0, ci])
+    v = np.cross(a2, u)
+    return a1, a2, u, v
+
+
+def saddle_curve(
+    phi: ArrayLike, inclination: float, r_main: float = 0.4, r_branch: float = 0.25
+) -> np.ndarray:
+    """Points of the intersection of two cylinders whose axes meet at P = 0 (part frame).
+
+    The main cylinder (radius ``r_main``) has its axis ``a₁`` along the part x axis; the
+    branch (radius ``r_branch`` < ``r_main``) has its axis ``a₂ = (−cos γ, 0, sin γ)`` in the
+    part x–z plane, at ``γ = inclination`` from ``a₁``, leaning toward −x (the robot side for
+    the eq 3.30 part frame) when γ < 90°. A branch point ``q = s a₂ + r_b (cos φ u + sin φ v)``
+    lies on the main cylinder when ``|q − (q·a₁) a₁| = r_m``, a quadratic in ``s``; the upper
+    root (``s > 0``, the branch side) is taken.
+
+    Args:
+        phi: angles about the branch axis from ``u`` toward ``v = a₂ × u`` [rad], ``(M,)``.
+        inclination: γ, angle between the two cylinder axes [rad], in (0, π/2].
+        r_main: radius of the main cylinder [m] (400 mm, L1637).
+        r_branch: radius of the branch cylinder [m] (250 mm).
+
+    Returns:
+        Points in the part frame, shape ``(M, 3)`` [m].
+
+    Raises:
+        InputError: ``r_branch >= r_main`` (the curve would split or touch).
+    """
+    if not 0.0 < r_branch < r_main:
+        raise InputError(f"saddle: need 0 < r_branch < r_main, got {r_branch}, {r_main}")
+    phi = np.asarray(phi, dtype=float).reshape(-1)
+    a1, a2, u, v = _saddle_axes(inclination)
+    radial = r_branch * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * v)
+    a2p = a2 - (a2 @ a1) * a1
+    radp = radial - (radial @ a1)[:, None] * a1
+    qa = float(a2p @ a2p)
+    qb = radp @ a2p
+    qc = np.sum(radp * radp, axis=1) - r_main**2
+    s = (-qb + np.sqrt(qb * qb - qa * qc)) / qa
+    return s[:, None] * a2 + radial
+
+
+def saddle_length(
+    inclination: float, r_main: float = 0.4, r_branch: float = 0.25, samples: int = 20000
+) -> float:
+    """Length of the saddle curve [m] for an inclination γ [rad] (polyline, ``samples`` steps)."""
+    q = saddle_curve(np.linspace(0.0, 2 * math.pi, samples + 1), inclination, r_main, r_branch)
+    return float(np.sum(np.linalg.norm(np.diff(q, axis=0), axis=1)))
+
+
+def saddle_inclination_for_length(
+    length: float = SADDLE_PRINTED_LENGTH, r_main: float = 0.4, r_branch: float = 0.25
+) -> float:
+    """The inclination γ [rad] in (0, π/2] whose saddle curve is ``length`` [m] long.
+
+    The length decreases monotonically from ∞ (γ → 0) to its value at 90° (1618 mm for the
+    thesis radii); solved by bisection.
+
+    Raises:
+        InputError: ``length`` shorter than the 90° curve.
+    """
+    length = _positive(length, "length")
+    lo, hi = 1e-3, math.pi / 2
+    if length < saddle_length(hi, r_main, r_branch):
+        raise InputError(
+            f"saddle length {length} m is shorter than the 90-degree curve "
+            f"({saddle_length(hi, r_main, r_branch):.4f} m)"
+        )
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if saddle_length(mid, r_main, r_branch) > length:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _saddle_path(
+    inclination: float,
+    speed: float | None,
+    period: float,
+    samples: int | None,
+    spacing: float,
+    name: str,
+) -> tuple[ToolPath, dict]:
+    """One turn of the saddle weld in the part frame, constant speed, axis toward P."""
+    inclination = _positive(inclination, "inclination")
+    if inclination > math.pi / 2 + 1e-12:
+        raise InputError(f"inclination must be in (0, pi/2] rad, got {inclination}")
+    dense = saddle_curve(np.linspace(0.0, 2 * math.pi, 20001), inclination)
+    length = float(np.sum(np.linalg.norm(np.diff(dense, axis=0), axis=1)))
+    if samples is None:
+        samples = max(8, int(math.ceil(length / _positive(spacing, "spacing"))))
+    samples = _count(samples, "samples", 8)
+    if speed is None:
+        speed = length / _positive(period, "period")
+    speed = _positive(speed, "speed")
+    curve = lambda phi: saddle_curve(phi, inclination)  # noqa: E731
+    p = curve(_uniform_parameter(curve, samples))
+    p[-1] = p[0]
+    t = _constant_speed_times(p, speed)
+    e = -p / np.linalg.norm(p, axis=1)[:, None]
+    meta = {
+        "inclination_rad": inclination,
+        "inclination_deg": math.degrees(inclination),
+        "r_main_m": 0.4,
+        "r_branch_m": 0.25,
+        "speed_m_per_s": speed,
+        "period_s": float(t[-1]),
+        "samples": samples,
+        "length_m": length,
+    }
+    return ToolPath(t, p, e, name=name, meta=meta), meta
+
+
+def m710_saddle_weld(
+    inclination: float = SADDLE_DEFAULT_INCLINATION,
+    tool_length: float = 0.2,
+    speed: float | None = None,
+    period: float = SADDLE_DEFAULT_PERIOD,
+    samples: int | None = None,
+    spacing: float = 0.001,
+    turns: int = 2,
+    part_frame: ArrayLike | None = None,
+) -> Scenario:
+    """Fanuc M-710iC/50 saddle weld, trajectory Λ₃ (§3.5 L1633–1700, §4.3, §5.4.2).
+
+    Intersection of a 400 mm and a 250 mm cylinder whose axes meet at P (part-frame origin),
+    tool axis always toward P, ``e_t ∥ e₆`` (tool = translation along flange z), part frame
+    eq 3.30, constant speed, w = k = 0.01 (eqs 3.32, 4.13).
+
+    Args:
+        inclination: γ between the cylinder axes [rad]; default ≈ 52.83° gives the printed
+            1829 mm (90° gives 1618 mm).
+        tool_length: flange → TCP distance along flange z [m] (not printed; 0.2 m assumed).
+        speed: TCP speed [m/s]; ``None``: ``length / period``.
+        period: duration of one turn [s] when ``speed`` is ``None`` (133 s: see description).
+        samples: segments per turn; ``None``: ``ceil(length / spacing)``.
+        spacing: target point spacing [m] when ``samples`` is ``None``.
+        turns: consecutive turns (two in the thesis).
+        part_frame: part frame in the base frame (4×4); default eq 3.30.
+    """
+    tool_length = _positive(tool_length, "tool_length")
+    turns = _count(turns, "turns", 1)
+    frame = M710_PART_FRAME if part_frame is None else as_transform(part_frame)
+    local, meta = _saddle_path(inclination, speed, period, samples, spacing, "m710_saddle_weld")
+    path = local.transformed(frame)
+    meta.update(
+        scenario="m710_saddle_weld",
+        tool_length_m=tool_length,
+        thesis_length_m=SADDLE_PRINTED_LENGTH,
+        thesis_speed_printed_mm_per_min=75.0,
+        test_III_weights={"w": [0.01] * 5 + [0.03], "k": [0.01] * 5 + [0.05]},
+        test_IV_weights={"w": [0.01] * 5 + [0.0483], "k": [0.01] * 5 + [0.0256]},
+        equations="3.30, 3.32, 4.13, 5.8, 5.9",
+    )
+    path = ToolPath(path.t, path.p, path.e, None, path.name, meta)
+    return Scenario(
+        name="m710_saddle_weld",
+        robot="fanuc_m710ic50",
+        tool=transform(None, [0.0, 0.0, tool_length]),
+        path=path,
+        part_frame=frame,
+        w=np.full(6, 0.01),
+        k=np.full(6, 0.01),
+        q0=None,
+        turns=turns,
+        description=_saddle_description(meta, tool_length),
+    )
+
+
+def _saddle_description(meta: dict, tool_length: float) -> str:
+    return (
+        "Fanuc M-710iC/50 saddle weld, thesis §3.5 (L1633-1700), Tests I-III (§4.3) and IV "
+        "(§5.4.2). Two cylinders, radii 400 and 250 mm, axes meeting at P = part-frame origin; "
+        "the weld is their intersection (upper branch). Reconstructed orientation: the 400 mm "
+        "cylinder lies along the part y axis (parallel to the robot's y, across the robot's "
+        "reach), the 250 mm branch rises in the part x-z plane, axis (-cos g, 0, sin g), "
+        "leaning toward the robot (-x) so the torch, pointing at P, approaches from the robot "
+        "side and the whole weld is in front of the wrist. Inclination g = "
+        f"{meta['inclination_deg']:.3f} deg: the printed length 1829 mm (L1654) is not "
+        "reached with perpendicular axes (1618 mm), g = 52.833 deg gives it (computed "
+        f"numerically; this path: {meta['length_m'] * 1000:.1f} mm). Part frame eq 3.30 "
+        "(1150, 200, -200) mm, no rotation. Tool axis e = (P - p)/|P - p|; e_t || e6, so the "
+        f"tool is a pure translation of {tool_length} m along flange z (not printed; a short "
+        "straight torch). Speed: the printed 75 mm/min would make one turn last 24 min, but "
+        "the near-singular instants 61 s and 194 s (eq 3.33, L1680; 64/197 s in Test II) are "
+        f"one turn apart, so one turn takes about 133 s: {meta['speed_m_per_s'] * 1000:.2f} "
+        f"mm/s ({meta['speed_m_per_s'] * 60000:.0f} mm/min), {meta['samples']} segments per "
+        "turn. Start at phi = 0 (the branch point farthest from the robot on the x-z plane), "
+        "travelling counter-clockwise about the branch axis. w = k = 0.01 (eqs 3.32, 4.13); "
+        "Test III / IV weights (eqs 4.15-4.16, 5.8-5.9) are in path.meta. Two turns."
+    )
+
+
+# --------------------------------------------------------------------------- ch. 5-6 paths
+
+
+def _rounded_rectangle(length: float, width: float, fillet: float, spacing: float) -> np.ndarray:
+    """Closed rounded rectangle centred at 0 in the x-y plane, counter-clockwise, starting
+    in the middle of the −y side; ``ceil(perimeter / spacing)`` equal arc-length steps.
+
+    Returns:
+        Positions, shape ``(N, 3)`` [m], the last equal to the first.
+    """
+    hx, hy, r = 0.5 * length - fillet, 0.5 * width - fillet, fillet
+    # pieces: (kind, data, length); lines from a to b, arcs (centre, start angle)
+    pieces = [
+        ("line", (np.array([0.0, -hy - r]), np.array([hx, -hy - r])), hx),
+        ("arc", (np.array([hx, -hy]), -0.5 * math.pi), 0.5 * math.pi * r),
+        ("line", (np.array([hx + r, -hy]), np.array([hx + r, hy])), 2 * hy),
+        ("arc", (np.array([hx, hy]), 0.0), 0.5 * math.pi * r),
+        ("line", (np.array([hx, hy + r]), np.array([-hx, hy + r])), 2 * hx),
+        ("arc", (np.array([-hx, hy]), 0.5 * math.pi), 0.5 * math.pi * r),
+        ("line", (np.array([-hx - r, hy]), np.array([-hx - r, -hy])), 2 * hy),
+        ("arc", (np.array([-hx, -hy]), math.pi), 0.5 * math.pi * r),
+        ("line", (np.array([-hx, -hy - r]), np.array([0.0, -hy - r])), hx),
+    ]
+    ends = np.cumsum([pc[2] for pc in pieces])
+    total = float(ends[-1])
+    s_all = np.linspace(0.0, total, max(8, int(math.ceil(total / spacing))) + 1)
+    out = np.zeros((len(s_all), 3))
+    for j, s in enumerate(s_all):
+        i = min(int(np.searchsorted(ends, s, side="right")), len(pieces) - 1)
+        kind, data, plen = pieces[i]
+        f = 0.0 if plen <= 0 else (s - (ends[i] - plen)) / plen
+        if kind == "line":
+            a, b = data
+            out[j, :2] = a + min(max(f, 0.0), 1.0) * (b - a)
+        else:
+            c, a0 = data
+            ang = a0 + 0.5 * math.pi * min(max(f, 0.0), 1.0)
+            out[j, :2] = c + r * np.array([math.cos(ang), math.sin(ang)])
+    out[-1] = out[0]
+    return out
+
+
+def m710_rectangle_perp(
+    length: float = 0.6,
+    width: float = 0.4,
+    fillet: float = 0.02,
+    tool_body: float = 0.15,
+    tool_tip: float = 0.1,
+    speed: float = 0.02,
+    spacing: float = 0.002,
+    turns: int = 2,
+    part_frame: ArrayLike | None = None,
+) -> Scenario:
+    """Fanuc M-710iC/50 tracing a rectangle with a tool ``e_t ⊥ e₆`` (§5.4.1, eqs 5.5–5.7).
+
+    The thesis shows only a picture (Fig. 5.3): the rectangle, its size and the tool are
+    reconstructed. A right-angle tool: a body ``tool_body`` along flange z, then the tip
+    ``tool_tip`` along flange x, tool z = flange x (``A_tool = [Ry(π/2), (tool_tip, 0,
+    tool_body)]``). The rectangle (rounded corners so that the baseline's tangent-based
+    ``x_ref`` is continuous) lies in the part x–y plane, centred at the part origin, tool axis
+    down (−z of the part frame, into the part).
+
+    Args:
+        length: rectangle side along part x [m].
+        width: rectangle side along part y [m].
+        fillet: corner radius [m] (> 0).
+        tool_body: tool length along flange z [m].
+        tool_tip: tip length along the tool axis (flange x) [m].
+        speed: constant TCP speed [m/s].
+        spacing: point spacing [m].
+        turns: consecutive turns.
+        part_frame: 4×4 part frame in the base frame; default eq 3.30 (the saddle's cell).
+    """
+    length, width = _positive(length, "length"), _positive(width, "width")
+    fillet, speed = _positive(fillet, "fillet"), _positive(speed, "speed")
+    spacing = _positive(spacing, "spacing")
+    turns = _count(turns, "turns", 1)
+    if 2 * fillet >= min(length, width):
+        raise InputError(f"fillet {fillet} m is too large for a {length} x {width} m rectangle")
+    frame = M710_PART_FRAME if part_frame is None else as_transform(part_frame)
+    p = _rounded_rectangle(length, width, fillet, spacing)
+    t = _constant_speed_times(p, speed)
+    e = np.tile([0.0, 0.0, -1.0], (len(p), 1))
+    meta = {
+        "scenario": "m710_rectangle_perp",
+        "length_m": float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))),
+        "size_m": [length, width],
+        "fillet_m": fillet,
+        "speed_m_per_s": speed,
+        "period_s": float(t[-1]),
+        "tool_body_m": _positive(tool_body, "tool_body"),
+        "tool_tip_m": _positive(tool_tip, "tool_tip"),
+        "thesis_adapted_weights": {
+            "w": [0.01, 0.01, 0.01, 0.0807, 0.0167, 0.01],
+            "k": [0.01, 0.01, 0.01, 0.073, 0.0128, 0.01],
+        },
+        "thesis_joint4_range_rad": {"initial": [-1.047, 1.05], "adapted": [-0.2437, 0.2445]},
+        "equations": "5.5, 5.6, 5.7",
+    }
+    path = ToolPath(t, p, e, name="m710_rectangle_perp", meta=meta).transformed(frame)
+    tool = transform(rot_y(math.pi / 2), [tool_tip, 0.0, tool_body])
+    description = (
+        "Fanuc M-710iC/50, tool axis perpendicular to joint 6 (e_t ⊥ e6), rectangular part, "
+        "thesis §5.4.1 (eqs 5.5-5.7, Figs 5.3-5.5). Not printed, reconstructed: a right-angle "
+        f"tool (body {tool_body} m along flange z, tip {tool_tip} m along flange x; tool z = "
+        f"flange x); a {length} x {width} m rectangle with {fillet} m corner fillets in the "
+        "part x-y plane centred at the part origin, traced counter-clockwise from the middle "
+        "of the -y side, tool axis vertical down into the part; the part frame of eq 3.30 "
+        f"(same cell as the saddle weld); constant speed {speed} m/s. w = k = 0.01 (eq 5.5). "
+        "The thesis gives joint 4 limits of +-0.78 rad for this example (L2121), not Table "
+        "3.5's +-360 deg: joint_limits carries that override. Thesis results (adapted "
+        "weights eqs 5.6-5.7, joint-4 ranges) are in path.meta."
+    )
+    return Scenario(
+        name="m710_rectangle_perp",
+        robot="fanuc_m710ic50",
+        tool=tool,
+        path=ToolPath(path.t, path.p, path.e, None, path.name, meta),
+        part_frame=frame,
+        w=np.full(6, 0.01),
+        k=np.full(6, 0.01),
+        q0=None,
+        turns=turns,
+        description=description,
+        joint_limits={4: (-0.78, 0.78)},
+    )
+
+
+def m16_tilted_tool(
+    semi_axes: tuple[float, float] = (0.15, 0.1),
+    tilt: float = math.radians(20.0),
+    centre: ArrayLike = (1.1, 0.0, 0.3),
+    speed: float = 0.02,
+    spacing: float = 0.002,
+    turns: int = 2,
+) -> Scenario:
+    """Fanuc M-16iB with a tool neither ∥ nor ⊥ ``e₆`` (§5.4.3, Table 5.1, eqs 5.10–5.13).
+
+    The part and path of Figs 5.8–5.9 are not printed: reconstructed as an ellipse on a plane
+    tilted by ``tilt`` about the base y axis (facing the robot), traced at constant speed
+    with the tool axis along the plane's inward normal. The tool is eq 3.26's (β = −0.4398
+    rad, 25.2° from e₆): the M-16iB tool the thesis does print, and neither ∥ nor ⊥ e₆.
+
+    Args:
+        semi_axes: ellipse semi-axes along the plane's x and y [m].
+        tilt: plane tilt about base y [rad]; the plane normal leans toward the robot (−x).
+        centre: ellipse centre = part-frame origin, base frame [m].
+        speed: constant TCP speed [m/s].
+        spacing: point spacing [m].
+        turns: consecutive turns.
+    """
+    ax, ay = (_positive(v, "semi_axes") for v in semi_axes)
+    speed, spacing = _positive(speed, "speed"), _positive(spacing, "spacing")
+    turns = _count(turns, "turns", 1)
+    centre = np.asarray(centre, dtype=float).reshape(-1)
+    if centre.shape != (3,) or not np.all(np.isfinite(centre)):
+        raise InputError(f"centre must be 3 finite numbers [m], got {centre.tolist()}")
+    frame = transform(rot_y(-float(tilt)), centre)
+
+    def curve(phi: np.ndarray) -> np.ndarray:
+        return np.column_stack([ax * np.cos(phi), ay * np.sin(phi), np.zeros_like(phi)])
+
+    dense = curve(np.linspace(0.0, 2 * math.pi, 20001))
+    perimeter = float(np.sum(np.linalg.norm(np.diff(dense, axis=0), axis=1)))
+    p = curve(_uniform_parameter(curve, max(8, int(math.ceil(perimeter / spacing)))))
+    p[-1] = p[0]
+    t = _constant_speed_times(p, speed)
+    e = np.tile([0.0, 0.0, -1.0], (len(p), 1))
+    meta = {
+        "scenario": "m16_tilted_tool",
+        "semi_axes_m": [ax, ay],
+        "tilt_rad": float(tilt),
+        "centre_m": centre.tolist(),
+        "speed_m_per_s": speed,
+        "period_s": float(t[-1]),
+        "length_m": perimeter,
+        "tool_beta_rad": -0.4398,
+        "thesis_table_5_1": {
+            "min_mom": {"initial": 0.197, "test1": 0.3098, "test2": 0.4075},
+            "out_of_limit": {"initial": "4th and 5th", "test1": "none", "test2": "none"},
+        },
+        "thesis_weights": {
+            "test1": {
+                "w": [0.01] * 3 + [0.017, 0.0279, 0.01],
+                "k": [0.01] * 3 + [0.034, 0.0987, 0.01],
+            },
+            "test2": {
+                "w": [0.01] * 3 + [0.01, 0.0354, 0.0291],
+                "k": [0.01] * 3 + [0.01, 0.1167, 0.0213],
+            },
+        },
+        "equations": "3.26, 5.5, 5.10-5.13",
+    }
+    path = ToolPath(t, p, e, name="m16_tilted_tool", meta=meta).transformed(frame)
+    description = (
+        "Fanuc M-16iB, tool axis neither parallel nor perpendicular to joint 6, thesis §5.4.3 "
+        "(Table 5.1, eqs 5.10-5.13). Not printed, reconstructed: the tool is eq 3.26's "
+        "(beta = -0.4398 rad, the only M-16 tool the thesis prints, 25.2 deg from e6); the "
+        f"part is a plane tilted {math.degrees(float(tilt)):.1f} deg about base y (normal "
+        f"leaning toward the robot) through {centre.tolist()} m, the path an ellipse of "
+        f"semi-axes {ax} x {ay} m on it, constant speed {speed} m/s, tool axis along the "
+        "inward plane normal. w = k = 0.01 (eq 5.5, 'initially set as in eq. 5.5'); Table "
+        "5.1 and the tuned weights of Tests 1-2 are in path.meta for comparison."
+    )
+    return Scenario(
+        name="m16_tilted_tool",
+        robot="fanuc_m16ib",
+        tool=transform(rot_y(0.4398), [-0.0785, 0.0, 0.154]),
+        path=ToolPath(path.t, path.p, path.e, None, path.name, meta),
+        part_frame=frame,
+        w=np.full(6, 0.01),
+        k=np.full(6, 0.01),
+        q0=None,
+        turns=turns,
+        description=description,
+    )
+
+
+def m710_tool60(
+    tool_angle: float = math.radians(60.0),
+    tool_body: float = 0.15,
+    tool_tip: float = 0.1,
+    base_path: str = "saddle",
+    turns: int = 2,
+    **path_params,
+) -> Scenario:
+    """Fanuc M-710iC/50 with a tool at 60° to ``e₆`` (§6.3, Tests A–C, Table 6.1).
+
+    §6.3 reuses "the same task of arc-welding path" with a new tool whose axis is 60° from
+    e₆ "instead of 0 deg": 0° is the saddle weld of §5.4.2 (the text says §5.4.1, whose tool
+    is at 90°), so the default ``base_path`` is the saddle; ``"rectangle"`` takes §5.4.1's.
+    Tool (not printed): a bent torch, body ``tool_body`` along flange z, then ``tool_tip``
+    along the tool axis ``Ry(tool_angle) k``.
+
+    Args:
+        tool_angle: angle between e_t and e₆ [rad] (60°).
+        tool_body: straight part of the torch along flange z [m].
+        tool_tip: bent part along the tool axis [m].
+        base_path: ``"saddle"`` (default) or ``"rectangle"``.
+        turns: consecutive turns.
+        **path_params: passed to :func:`m710_saddle_weld` / :func:`m710_rectangle_perp`.
+    """
+    tool_angle = float(tool_angle)
+    if not math.isfinite(tool_angle) or not 0.0 <= tool_angle <= math.pi:
+        raise InputError(f"tool_angle must be in [0, pi] rad, got {tool_angle}")
+    body, tip = _positive(tool_body, "tool_body"), _positive(tool_tip, "tool_tip")
+    if base_path == "saddle":
+        base = m710_saddle_weld(turns=turns, **path_params)
+    elif base_path == "rectangle":
+        base = m710_rectangle_perp(turns=turns, **path_params)
+    else:
+        raise InputError(f"base_path must be 'saddle' or 'rectangle', got {base_path!r}")
+    r = rot_y(tool_angle)
+    tool = transform(r, np.array([0.0, 0.0, body]) + tip * r[:, 2])
+    meta = dict(base.path.meta)
+    meta.update(
+        scenario="m710_tool60",
+        base_path=base_path,
+        tool_angle_rad=tool_angle,
+        tool_body_m=body,
+        tool_tip_m=tip,
+        thesis_tests={
+            "A": "initial weights eq 5.5: J5 max 134 deg, J6 max 417 deg (limits 120, 360)",
+            "B": "c_joint = c_sing = 0: J5 97 deg, J6 130 deg; J4/J6 speeds 102/74 deg/s near 84 s",
+            "C": "c_sing = -0.5 on 54-114 s: J4/J6 speeds 27/13 deg/s",
+        },
+    )
+    description = (
+        "Fanuc M-710iC/50 with a welding tool whose axis is 60 deg from joint 6, thesis §6.3 "
+        "(Tests A-C, Table 6.1, whose numbers are not printed). The path is 'the same task of "
+        f"arc-welding path' (L2452); base_path = {base_path!r}: the saddle weld by default, "
+        "because the tool replaces one at '0 deg' (e_t || e6, §5.4.2), although the text "
+        "cites §5.4.1. Not printed, reconstructed: a bent torch, body "
+        f"{body} m along flange z then {tip} m along the tool axis "
+        f"Ry({math.degrees(tool_angle):.0f} deg) k. Initial weights w = k = 0.01 (eq 5.5). "
+        "Test A's J5 limit is quoted as 120 "
+        "deg, Table 3.5 says 125 deg. Base path: " + base.description
+    )
+    return Scenario(
+        name="m710_tool60",
+        robot="fanuc_m710ic50",
+        tool=tool,
+        path=ToolPath(base.path.t, base.path.p, base.path.e, None, "m710_tool60", meta),
+        part_frame=base.part_frame,
+        w=np.full(6, 0.01),
+        k=np.full(6, 0.01),
+        q0=None,
+        turns=turns,
+        description=description,
+        joint_limits=base.joint_limits,
+    )
+
+
+# --------------------------------------------------------------------------- registry
+
+SCENARIOS: dict[str, Callable[..., Scenario]] = {
+    "puma_circle": puma_circle,
+    "m16_sphere_milling": m16_sphere_milling,
+    "m710_saddle_weld": m710_saddle_weld,
+    "m710_rectangle_perp": m710_rectangle_perp,
+    "m16_tilted_tool": m16_tilted_tool,
+    "m710_tool60": m710_tool60,
+}
+
+
+def get_scenario(name: str, **params) -> Scenario:
+    """Build a registered scenario by name.
+
+    Args:
+        name: a key of :data:`SCENARIOS`.
+        **params: keyword arguments of that generator.
+
+    Raises:
+        InputError: unknown name (the message lists the known ones) or unknown parameter.
+    """
+    try:
+        factory = SCENARIOS[name]
+    except (KeyError, TypeError):
+        raise InputError(
+            f"unknown scenario {name!r}; known scenarios: {', '.join(sorted(SCENARIOS))}"
+        ) from None
+    try:
+        return factory(**params)
+    except TypeError as exc:
+        raise InputError(f"scenario {name!r}: bad parameters {sorted(params)}: {exc}") from None
