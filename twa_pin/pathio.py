@@ -144,7 +144,11 @@ def load_path(
         PathFileError: a bad record (file, line, field named), binary/empty/huge file.
         InputError: unknown format, bad ``speed`` or ``part_frame``, no time information.
     """
-    source, data = _read(file)
+    source = str(getattr(file, "name", "<stream>")) if hasattr(file, "read") else None
+    if source is None:
+        if not isinstance(file, str | os.PathLike):
+            raise InputError(f"path file must be a file name or file object, got {file!r}")
+        source = os.fspath(file)
     if fmt is None:
         ext = Path(source).suffix.lower()
         if ext in CSV_EXTENSIONS:
@@ -156,6 +160,9 @@ def load_path(
                 f"{source}: cannot tell the format from extension {ext!r}; known: "
                 f"{', '.join(CSV_EXTENSIONS + APT_EXTENSIONS)}, or give fmt='csv' / 'apt'"
             )
+    if not isinstance(fmt, str) or fmt.lower().lstrip(".") not in _FORMATS:
+        raise InputError(f"unknown path format {fmt!r}; known: {', '.join(sorted(_FORMATS))}")
+    source, data = _read(file)
     return parse_path(
         data,
         fmt,

@@ -1,0 +1,314 @@
+"""Tests of twa_pin.scenarios: the thesis's reference tool paths (SPEC §3)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twa_pin.errors import InputError
+from twa_pin.frames import rot_x, rot_z
+from twa_pin.scenarios import (
+    SADDLE_DEFAULT_INCLINATION,
+    SCENARIOS,
+    Scenario,
+    get_scenario,
+    m16_sphere_milling,
+    m16_tilted_tool,
+    m710_rectangle_perp,
+    m710_saddle_weld,
+    m710_tool60,
+    puma_circle,
+    saddle_curve,
+    saddle_inclination_for_length,
+    saddle_length,
+)
+from twa_pin.toolpath import ToolPath
+
+ROBOTS = {"puma500", "fanuc_m16ib", "fanuc_m710ic50"}
+
+
+def _is_transform(m: np.ndarray) -> bool:
+    r = m[:3, :3]
+    return (
+        m.shape == (4, 4)
+        and np.allclose(r.T @ r, np.eye(3), atol=1e-12)
+        and np.isclose(np.linalg.det(r), 1.0)
+        and np.allclose(m[3], [0, 0, 0, 1])
+    )
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_every_scenario_is_well_formed(name):
+    sc = get_scenario(name)
+    assert isinstance(sc, Scenario) and sc.name == name
+    assert sc.robot in ROBOTS
+    assert _is_transform(sc.tool) and _is_transform(sc.part_frame)
+    assert isinstance(sc.path, ToolPath) and len(sc.path) > 50
+    assert np.allclose(np.linalg.norm(sc.path.e, axis=1), 1.0)
+    for v in (sc.w, sc.k, sc.q0):
+        assert v is None or (v.shape == (6,) and np.all(np.isfinite(v)))
+    assert sc.turns >= 1 and len(sc.description) > 200
+    assert sc.path.meta.get("scenario") == name
+    assert sc.path.meta.get("length_m", 0) > 0
+    # one closed turn; full_path runs it ``turns`` times
+    assert np.allclose(sc.path.p[0], sc.path.p[-1], atol=1e-9)
+    full = sc.full_path()
+    assert full.duration == pytest.approx(sc.turns * sc.path.duration)
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_scenarios_are_deterministic(name):
+    a, b = get_scenario(name), get_scenario(name)
+    np.testing.assert_array_equal(a.path.p, b.path.p)
+    np.testing.assert_array_equal(a.path.e, b.path.e)
+    np.testing.assert_array_equal(a.path.t, b.path.t)
+    np.testing.assert_array_equal(a.tool, b.tool)
+
+
+def test_get_scenario_unknown_name_lists_known_ones():
+    with pytest.raises(InputError) as exc:
+        get_scenario("kuka_spiral")
+    for name in SCENARIOS:
+        assert name in str(exc.value)
+
+
+def test_get_scenario_bad_parameter_is_input_error():
+    with pytest.raises(InputError, match="puma_circle"):
+        get_scenario("puma_circle", radius=3)
+    with pytest.raises(InputError):
+        get_scenario("puma_circle", period=-1.0)
+    with pytest.raises(InputError):
+        get_scenario("puma_circle", samples=2.5)
+
+
+# ------------------------------------------------------------------ PUMA (eqs 3.14-3.18)
+
+
+def test_puma_circle_matches_eq_3_15():
+    sc = puma_circle()
+    path = sc.path
+    T = 285.0
+    assert path.t[0] == 0.0 and path.t[-1] == pytest.approx(T)
+    for idx in (0, 37, 100, 200, len(path) - 1):
+        t = path.t[idx]
+        w = 2 * math.pi / T
+        np.testing.assert_allclose(
+            path.p[idx], [0.1 * math.cos(w * t), 0.6 + 0.1 * math.sin(w * t), -0.59], atol=1e-12
+        )
+        a, b = math.pi / 2 + w * t, -3 * math.pi / 4
+        # printed Q with the typo fixed: Q23 = -cos(a) sin(b)
+        q = np.array(
+            [
+                [math.cos(a), -math.sin(a) * math.cos(b), math.sin(a) * math.sin(b)],
+                [math.sin(a), math.cos(a) * math.cos(b), -math.cos(a) * math.sin(b)],
+                [0.0, math.sin(b), math.cos(b)],
+            ]
+        )
+        np.testing.assert_allclose(q, rot_z(a) @ rot_x(b), atol=1e-12)
+        np.testing.assert_allclose(path.e[idx], q[:, 2], atol=1e-12)
+        np.testing.assert_allclose(path.x_ref[idx], q[:, 0], atol=1e-12)
+    np.testing.assert_allclose(
+        path.rotations()[50],
+        rot_z(math.pi / 2 + 2 * math.pi / T * path.t[50]) @ rot_x(-3 * math.pi / 4),
+        atol=1e-9,
+    )
+
+
+def test_puma_tool_and_q0():
+    sc = puma_circle()
+    c, s = math.cos(math.pi / 6), math.sin(math.pi / 6)
+    np.testing.assert_allclose(
+        sc.tool, [[1, 0, 0, 0], [0, c, -s, 0.1], [0, s, c, 0.501], [0, 0, 0, 1]], atol=1e-15
+    )
+    np.testing.assert_allclose(
+        sc.q0, [math.pi / 2, -math.pi / 3, math.pi, math.pi / 4, math.pi / 3, math.pi]
+    )
+    assert sc.turns == 2
+    assert len(sc.full_path()) == 2 * len(sc.path) - 1
+
+
+# ------------------------------------------------------------------ M-16iB sphere
+
+
+def test_sphere_points_on_sphere_with_inward_normal_axis():
+    centre, radius = np.array([1.1, 0.0, 0.1]), 0.2
+    sc = m16_sphere_milling(centre=centre, radius=radius)
+    d = sc.path.p - centre
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), radius, atol=1e-12)
+    np.testing.assert_allclose(sc.path.e, -d / radius, atol=1e-12)
+    assert sc.path.duration == pytest.approx(50.0)
+    np.testing.assert_allclose(sc.w, [0.10, 0.12, 0.10, 0.10, 0.10, 0.10])
+    np.testing.assert_array_equal(sc.q0, np.zeros(6))
+
+
+def test_sphere_edges_are_great_circles():
+    centre = np.array([1.1, 0.0, 0.1])
+    sc = m16_sphere_milling()
+    idx = sc.path.meta["corner_index"]
+    n = (sc.path.p - centre) / 0.2
+    for a, b in zip(idx[:-1], idx[1:], strict=True):
+        normal = np.cross(n[a], n[b])
+        normal /= np.linalg.norm(normal)
+        np.testing.assert_allclose(n[a : b + 1] @ normal, 0.0, atol=1e-12)
+
+
+def test_sphere_speed_profile_is_zero_at_corners_and_sine_shaped():
+    m = 200
+    sc = m16_sphere_milling(samples_per_edge=m)
+    p, t = sc.path.p, sc.path.t
+    v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
+    idx = sc.path.meta["corner_index"]
+    vmax = v.max()
+    for c in idx[:-1]:
+        assert v[c] < 0.01 * vmax  # leaving a corner
+        assert v[c + m // 2] > 0.99 * vmax  # mid-edge
+    for c in idx[1:]:
+        assert v[c - 1] < 0.01 * vmax  # arriving at a corner
+    # profile ~ sin(pi tau) along an edge (mid-step speeds)
+    tau = (np.arange(m) + 0.5) / m
+    np.testing.assert_allclose(
+        v[:m] / vmax, np.sin(math.pi * tau) / np.sin(math.pi * tau).max(), atol=2e-3
+    )
+
+
+def test_sphere_rejects_bad_input():
+    with pytest.raises(InputError):
+        m16_sphere_milling(radius=0.0)
+    with pytest.raises(InputError):
+        m16_sphere_milling(corners=[(0.5, 0.0), (0.5, 1.0)])
+    with pytest.raises(InputError):
+        m16_sphere_milling(centre=(1.0, 0.0))
+
+
+def test_m16_tool_eq_3_26():
+    b = -0.4398
+    sc = m16_sphere_milling()
+    expected = [
+        [math.cos(b), 0, -math.sin(b), -0.0785],
+        [0, 1, 0, 0],
+        [math.sin(b), 0, math.cos(b), 0.154],
+        [0, 0, 0, 1],
+    ]
+    np.testing.assert_allclose(sc.tool, expected, atol=1e-15)
+    np.testing.assert_allclose(m16_tilted_tool().tool, expected, atol=1e-15)
+
+
+# ------------------------------------------------------------------ M-710 saddle
+
+
+def test_saddle_length_at_default_inclination_is_printed_1829_mm():
+    sc = m710_saddle_weld()
+    assert sc.path.length == pytest.approx(1.829, abs=1e-3)
+    assert saddle_length(SADDLE_DEFAULT_INCLINATION) == pytest.approx(1.829, abs=1e-3)
+    assert math.degrees(SADDLE_DEFAULT_INCLINATION) == pytest.approx(52.83, abs=0.01)
+
+
+def test_saddle_length_at_90_degrees_is_1618_mm():
+    assert saddle_length(math.pi / 2) == pytest.approx(1.618, abs=1e-3)
+    assert m710_saddle_weld(inclination=math.pi / 2).path.length == pytest.approx(1.618, abs=1e-3)
+
+
+def test_saddle_inclination_for_length_inverts_saddle_length():
+    g = saddle_inclination_for_length(1.829)
+    assert g == pytest.approx(SADDLE_DEFAULT_INCLINATION, abs=1e-6)
+    g2 = saddle_inclination_for_length(2.0)
+    assert saddle_length(g2) == pytest.approx(2.0, abs=1e-6)
+    with pytest.raises(InputError):
+        saddle_inclination_for_length(1.5)
+
+
+@pytest.mark.parametrize("inclination", [SADDLE_DEFAULT_INCLINATION, math.pi / 2, 0.7])
+def test_saddle_points_on_both_cylinders_and_axis_toward_p(inclination):
+    sc = m710_saddle_weld(inclination=inclination)
+    frame = sc.part_frame
+    np.testing.assert_allclose(frame[:3, 3], [1.15, 0.2, -0.2])
+    np.testing.assert_allclose(frame[:3, :3], np.eye(3))
+    q = (sc.path.p - frame[:3, 3]) @ frame[:3, :3]  # back to the part frame
+    a1 = np.array([1.0, 0.0, 0.0])
+    a2 = np.array([-math.cos(inclination), 0.0, math.sin(inclination)])
+    assert math.acos(a1 @ a2) == pytest.approx(math.pi - inclination)  # axes at the inclination
+    d1 = np.linalg.norm(q - np.outer(q @ a1, a1), axis=1)
+    d2 = np.linalg.norm(q - np.outer(q @ a2, a2), axis=1)
+    np.testing.assert_allclose(d1, 0.4, atol=1e-9)
+    np.testing.assert_allclose(d2, 0.25, atol=1e-9)
+    assert np.all(q @ a2 > 0)  # the branch side
+    p_base = frame[:3, 3]
+    to_p = (p_base - sc.path.p) / np.linalg.norm(p_base - sc.path.p, axis=1)[:, None]
+    np.testing.assert_allclose(sc.path.e, to_p, atol=1e-12)
+
+
+def test_saddle_curve_directly_on_both_cylinders():
+    phi = np.linspace(0, 2 * math.pi, 97)
+    q = saddle_curve(phi, 1.0, r_main=0.5, r_branch=0.3)
+    a2 = np.array([-math.cos(1.0), 0.0, math.sin(1.0)])
+    np.testing.assert_allclose(np.hypot(q[:, 1], q[:, 2]), 0.5, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(q - np.outer(q @ a2, a2), axis=1), 0.3, atol=1e-12)
+    with pytest.raises(InputError):
+        saddle_curve(phi, 1.0, r_main=0.2, r_branch=0.3)
+
+
+def test_saddle_timing_spacing_and_weights():
+    sc = m710_saddle_weld()
+    assert sc.path.duration == pytest.approx(133.0, rel=1e-3)
+    steps = np.linalg.norm(np.diff(sc.path.p, axis=0), axis=1)
+    assert steps.max() < 1.0e-3 + 1e-6 and steps.min() > 0.99e-3
+    v = steps / np.diff(sc.path.t)
+    np.testing.assert_allclose(v, v.mean(), rtol=1e-9)  # constant speed
+    np.testing.assert_allclose(sc.w, 0.01)
+    np.testing.assert_allclose(sc.k, 0.01)
+    assert sc.turns == 2
+    # e_t || e6: the tool is a pure translation along flange z
+    np.testing.assert_allclose(sc.tool[:3, :3], np.eye(3))
+    np.testing.assert_allclose(sc.tool[:3, 3], [0, 0, 0.2])
+    fast = m710_saddle_weld(speed=0.05, samples=400, tool_length=0.3)
+    assert len(fast.path) == 401
+    assert fast.path.duration == pytest.approx(fast.path.length / 0.05, rel=1e-9)
+    assert fast.tool[2, 3] == 0.3
+
+
+def test_saddle_rejects_bad_inclination():
+    with pytest.raises(InputError):
+        m710_saddle_weld(inclination=2.0)
+    with pytest.raises(InputError):
+        m710_saddle_weld(inclination=0.0)
+
+
+# ------------------------------------------------------------------ chapters 5-6
+
+
+def test_rectangle_perp_tool_and_path():
+    sc = m710_rectangle_perp()
+    z_tool = sc.tool[:3, 2]
+    assert abs(z_tool @ [0, 0, 1]) < 1e-12  # e_t ⊥ e6
+    q = (sc.path.p - sc.part_frame[:3, 3]) @ sc.part_frame[:3, :3]
+    np.testing.assert_allclose(q[:, 2], 0.0, atol=1e-12)
+    assert np.abs(q[:, 0]).max() == pytest.approx(0.3, abs=1e-9)
+    assert np.abs(q[:, 1]).max() == pytest.approx(0.2, abs=1e-9)
+    np.testing.assert_allclose(sc.path.e, np.tile([0, 0, -1.0], (len(sc.path), 1)))
+    perimeter = 2 * (0.6 + 0.4) - 8 * 0.02 + 2 * math.pi * 0.02
+    assert sc.path.length == pytest.approx(perimeter, rel=1e-4)
+    assert sc.joint_limits == {4: (-0.78, 0.78)}
+    tan = sc.path.tangents()
+    assert np.min(np.sum(tan[1:] * tan[:-1], axis=1)) > 0.9  # rounded corners: no tangent jump
+
+
+def test_tilted_tool_is_neither_parallel_nor_perpendicular():
+    sc = m16_tilted_tool()
+    c = abs(sc.tool[:3, 2] @ [0, 0, 1])
+    assert 0.1 < c < 0.99
+    n = sc.part_frame[:3, 2]
+    np.testing.assert_allclose(sc.path.e, np.tile(-n, (len(sc.path), 1)), atol=1e-12)
+    q = (sc.path.p - sc.part_frame[:3, 3]) @ sc.part_frame[:3, :3]
+    np.testing.assert_allclose((q[:, 0] / 0.15) ** 2 + (q[:, 1] / 0.1) ** 2, 1.0, atol=1e-9)
+
+
+def test_tool60_angle_and_base_paths():
+    sc = m710_tool60()
+    assert math.degrees(math.acos(sc.tool[:3, 2] @ [0, 0, 1])) == pytest.approx(60.0)
+    np.testing.assert_allclose(sc.path.p, m710_saddle_weld().path.p)
+    rect = m710_tool60(base_path="rectangle")
+    np.testing.assert_allclose(rect.path.p, m710_rectangle_perp().path.p)
+    with pytest.raises(InputError):
+        m710_tool60(base_path="circle")
