@@ -1,0 +1,122 @@
+"""Algorithm 3.1 along paths: tolerance kept, only the spin used, stops and modes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from twa_pin.errors import InputError, UnreachablePoint
+from twa_pin.follow import Settings, follow_path, tilt_vector
+from twa_pin.kinematics import tcp_pose
+from twa_pin.robot import load_robot
+from twa_pin.toolpath import ToolPath
+
+
+def circle_path(centre, radius=0.1, n=200, period=20.0, tilt=0.3):
+    """A horizontal circle, tool axis tilted `tilt` rad from straight down toward the centre."""
+    s = np.linspace(0, 2 * np.pi, n)
+    p = np.column_stack(
+        [centre[0] + radius * np.cos(s), centre[1] + radius * np.sin(s), np.full(n, centre[2])]
+    )
+    radial = np.column_stack([np.cos(s), np.sin(s), np.zeros(n)])
+    e = np.array([0, 0, -1.0]) * np.cos(tilt) - radial * np.sin(tilt)
+    return ToolPath(np.linspace(0, period, n), p, e, name="circle")
+
+
+@pytest.fixture(scope="module")
+def m16():
+    return load_robot("fanuc_m16ib", tool=[0.0, 0.0, 0.15, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def path():
+    return circle_path((1.1, 0.0, 0.4))
+
+
+def test_twa_reaches_every_point_within_tolerance(m16, path):
+    res = follow_path(m16, path, method="twa", tol_pos=1e-8, tol_tilt=1e-8)
+    assert res.complete and len(res) == len(path)
+    assert res.pos_error.max() <= 1e-8 and res.tilt_error.max() <= 1e-8
+    for i in range(0, len(path), 37):  # independent check through FK
+        pose = tcp_pose(m16, res.q[i])
+        assert np.linalg.norm(pose.translation - path.p[i]) < 1e-8
+        assert np.linalg.norm(tilt_vector(pose.rotation[:, 2], path.e[i])) < 1e-8
+    assert res.sub_norms[:, 1].max() > 0  # the joint-limit term did act
+
+
+def test_twa_redundant_motion_is_the_spin(m16, path):
+    """With zero task error the TWA step only spins the tool: TCP and axis stay put."""
+    q = follow_path(m16, path, method="twa").q[0]
+    one = ToolPath(path.t[:1], path.p[:1], path.e[:1])
+    before = tcp_pose(m16, q).copy()
+    res = follow_path(m16, one, q, method="twa", fixed_iterations=1, w=0.5)
+    after = tcp_pose(m16, res.q[0])
+    assert np.linalg.norm(res.q[0] - q) > 1e-4  # it moved
+    assert np.linalg.norm(after.translation - before.translation) < 1e-5
+    e0, e1 = before.rotation[:, 2], after.rotation[:, 2]
+    assert np.linalg.norm(np.cross(e0, e1)) < 1e-5
+
+
+def test_rmrc_holds_the_full_frame(m16, path):
+    res = follow_path(m16, path, method="rmrc")
+    rots = path.rotations()
+    for i in (0, 50, 150):
+        pose = tcp_pose(m16, res.q[i])
+        np.testing.assert_allclose(pose.rotation, rots[i], atol=1e-6)
+
+
+@pytest.mark.parametrize("method", ["augmented", "householder", "gpm"])
+def test_other_methods_follow(m16, path, method):
+    res = follow_path(m16, path, method=method)
+    assert res.pos_error.max() < 1e-6 and res.tilt_error.max() < 1e-6
+
+
+def test_fixed_iteration_mode(m16, path):
+    res = follow_path(m16, path, method="twa", fixed_iterations=3)
+    assert np.all(res.iterations == 3)
+
+
+def test_unreachable_point_stops_with_partial(m16, path):
+    p = path.p.copy()
+    p[120] = [5.0, 0.0, 0.4]  # 5 m away: out of reach
+    bad = ToolPath(path.t, p, path.e)
+    with pytest.raises(UnreachablePoint) as info:
+        follow_path(m16, bad, method="twa", max_iter=30)
+    assert info.value.index == 120
+    assert info.value.partial is not None and len(info.value.partial) == 120
+    assert not info.value.partial.complete
+    assert "path point 120" in str(info.value)
+
+
+def test_bad_settings_and_q0(m16, path):
+    with pytest.raises(InputError, match="unknown method"):
+        follow_path(m16, path, method="magic")
+    with pytest.raises(InputError, match="q0 has 3 values"):
+        follow_path(m16, path, [0, 0, 0])
+    with pytest.raises(InputError, match="w has 2 values"):
+        follow_path(m16, path, w=[0.1, 0.2])
+    with pytest.raises(InputError, match="max_iter"):
+        follow_path(m16, path, max_iter=0)
+    with pytest.raises(InputError, match="profile has shape"):
+        follow_path(m16, path, w=np.zeros((3, 6)))
+
+
+def test_weight_profile_and_callback(m16, path):
+    prof = np.full((len(path), 6), 0.01)
+    a = follow_path(m16, path, w=prof)
+    b = follow_path(m16, path, w=0.01)
+    np.testing.assert_allclose(a.q, b.q, atol=1e-12)
+    calls = []
+
+    def weights_fn(i, q, ps, w, k):
+        calls.append(ps)
+        return w * 2, k
+
+    c = follow_path(m16, path, weights_fn=weights_fn)
+    assert len(calls) == len(path) and np.all(np.isfinite(calls))
+    np.testing.assert_allclose(c.weights, 0.02)
+
+
+def test_settings_defaults_are_the_thesis_ones():
+    s = Settings()
+    assert s.w == 0.01 and s.omega_o == 5.0 and s.method == "twa"

@@ -1,0 +1,86 @@
+"""Output files, written so that none is ever half-written.
+
+Every file goes to a temporary file in the same folder and is then renamed over the target
+(``os.replace`` is atomic on POSIX and Windows), so an interrupted run leaves either the old
+file or the new one. An existing output folder is not written into without ``force``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .errors import OutputExistsError
+from .result import Result
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file and a rename; returns ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """:func:`atomic_write_bytes` of UTF-8 text."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def prepare_out_dir(path: str | Path, force: bool = False) -> Path:
+    """Create the output folder; refuse a non-empty existing one unless ``force``.
+
+    Raises:
+        OutputExistsError: the folder exists and holds files, and ``force`` is false.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputExistsError(f"output {path} exists and is not a folder")
+    if path.is_dir() and any(path.iterdir()) and not force:
+        raise OutputExistsError(f"output folder {path} exists and is not empty (use --force)")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def joints_csv(result: Result) -> str:
+    """The trajectory as CSV text: header ``t,q1,…,qn``, time [s], joints [rad] / [m]."""
+    n = result.q.shape[1]
+    header = "t," + ",".join(f"q{i + 1}" for i in range(n))
+    rows = np.column_stack([result.t, result.q])
+    lines = [header] + [",".join(repr(float(v)) for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_joints_csv(path: str | Path, result: Result) -> Path:
+    """Write :func:`joints_csv` atomically."""
+    return atomic_write_text(path, joints_csv(result))
+
+
+def write_json(path: str | Path, obj) -> Path:
+    """Write ``obj`` as indented JSON atomically (keys sorted, so reruns diff cleanly)."""
+    return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
+
+
+def write_result(out_dir: str | Path, result: Result, extra: dict | None = None) -> list[Path]:
+    """``joints.csv`` and ``metrics.json`` of a result into ``out_dir`` (which must exist)."""
+    out_dir = Path(out_dir)
+    metrics = result.metrics()
+    if extra:
+        metrics.update(extra)
+    return [
+        write_joints_csv(out_dir / "joints.csv", result),
+        write_json(out_dir / "metrics.json", metrics),
+    ]
