@@ -9,6 +9,7 @@ No traceback is printed for these; ``TWA_PIN_DEBUG=1`` shows one.
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 from pathlib import Path
@@ -21,6 +22,8 @@ EXIT_BAD_INPUT = 2
 EXIT_UNREACHABLE = 3
 EXIT_LIMITS = 4
 EXIT_INTERRUPTED = 130
+#: Subcommands defined in ``twa_pin/cli_<name>.py``, each with ``register(subparsers)``.
+PLUGIN_COMMANDS = ("reproduce", "adapt", "replay", "batch", "map")
 
 
 # --------------------------------------------------------------------------- helpers
@@ -253,6 +256,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="twa_pin_demo", help="output folder [twa_pin_demo]")
     p.add_argument("--force", action="store_true", default=True, help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_demo)
+    for name in PLUGIN_COMMANDS:
+        try:
+            module = importlib.import_module(f"twa_pin.cli_{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"twa_pin.cli_{name}":
+                raise
+            continue
+        module.register(sub)
     return parser
 
 
