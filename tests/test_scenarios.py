@@ -227,8 +227,8 @@ def test_saddle_points_on_both_cylinders_and_axis_toward_p(inclination):
     np.testing.assert_allclose(frame[:3, :3], np.eye(3))
     q = (sc.path.p - frame[:3, 3]) @ frame[:3, :3]  # back to the part frame
     a1 = np.array([1.0, 0.0, 0.0])
-    a2 = np.array([-math.cos(inclination), 0.0, math.sin(inclination)])
-    assert math.acos(a1 @ a2) == pytest.approx(math.pi - inclination)  # axes at the inclination
+    a2 = np.array([math.cos(inclination), 0.0, math.sin(inclination)])
+    assert math.acos(a1 @ a2) == pytest.approx(inclination)  # axes at the inclination
     d1 = np.linalg.norm(q - np.outer(q @ a1, a1), axis=1)
     d2 = np.linalg.norm(q - np.outer(q @ a2, a2), axis=1)
     np.testing.assert_allclose(d1, 0.4, atol=1e-9)
@@ -242,7 +242,7 @@ def test_saddle_points_on_both_cylinders_and_axis_toward_p(inclination):
 def test_saddle_curve_directly_on_both_cylinders():
     phi = np.linspace(0, 2 * math.pi, 97)
     q = saddle_curve(phi, 1.0, r_main=0.5, r_branch=0.3)
-    a2 = np.array([-math.cos(1.0), 0.0, math.sin(1.0)])
+    a2 = np.array([math.cos(1.0), 0.0, math.sin(1.0)])
     np.testing.assert_allclose(np.hypot(q[:, 1], q[:, 2]), 0.5, atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(q - np.outer(q @ a2, a2), axis=1), 0.3, atol=1e-12)
     with pytest.raises(InputError):
@@ -312,3 +312,6 @@ def test_tool60_angle_and_base_paths():
     np.testing.assert_allclose(rect.path.p, m710_rectangle_perp().path.p)
     with pytest.raises(InputError):
         m710_tool60(base_path="circle")
+    with pytest.raises(InputError, match="accepted"):
+        get_scenario("m710_tool60", radius=0.3)
+    assert len(get_scenario("m710_tool60", samples=100).path) == 101

@@ -13,6 +13,7 @@ All paths are deterministic functions of their parameters. Conventions: SI units
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -372,8 +373,8 @@ def _saddle_axes(inclination: float) -> tuple[np.ndarray, np.ndarray, np.ndarray
     unit vectors ``u, v`` completing ``a₂`` to a right-handed frame (``u`` in the x–z plane)."""
     a1 = np.array([1.0, 0.0, 0.0])
     ci, si = math.cos(inclination), math.sin(inclination)
-    a2 = np.array([-ci, 0.0, si])
-    u = np.array([si, 0.0, ci])
+    a2 = np.array([ci, 0.0, si])
+    u = np.array([-si, 0.0, ci])
     v = np.cross(a2, u)
     return a1, a2, u, v
 
@@ -384,11 +385,12 @@ def saddle_curve(
     """Points of the intersection of two cylinders whose axes meet at P = 0 (part frame).
 
     The main cylinder (radius ``r_main``) has its axis ``a₁`` along the part x axis; the
-    branch (radius ``r_branch`` < ``r_main``) has its axis ``a₂ = (−cos γ, 0, sin γ)`` in the
-    part x–z plane, at ``γ = inclination`` from ``a₁``, leaning toward −x (the robot side for
-    the eq 3.30 part frame) when γ < 90°. A branch point ``q = s a₂ + r_b (cos φ u + sin φ v)``
-    lies on the main cylinder when ``|q − (q·a₁) a₁| = r_m``, a quadratic in ``s``; the upper
-    root (``s > 0``, the branch side) is taken.
+    branch (radius ``r_branch`` < ``r_main``) has its axis ``a₂ = (cos γ, 0, sin γ)`` in the
+    part x–z plane, at ``γ = inclination`` from ``a₁``, leaning toward +x (away from the
+    robot for the eq 3.30 part frame) when γ < 90°; ``u = (−sin γ, 0, cos γ)``,
+    ``v = a₂ × u``. A branch point ``q = s a₂ + r_b (cos φ u + sin φ v)`` lies on the main
+    cylinder when ``|q − (q·a₁) a₁| = r_m``, a quadratic in ``s``; the upper root
+    (``s > 0``, the branch side) is taken.
 
     Args:
         phi: angles about the branch axis from ``u`` toward ``v = a₂ × u`` [rad], ``(M,)``.
@@ -549,22 +551,28 @@ def _saddle_description(meta: dict, tool_length: float) -> str:
     return (
         "Fanuc M-710iC/50 saddle weld, thesis §3.5 (L1633-1700), Tests I-III (§4.3) and IV "
         "(§5.4.2). Two cylinders, radii 400 and 250 mm, axes meeting at P = part-frame origin; "
-        "the weld is their intersection (upper branch). Reconstructed orientation: the 400 mm "
-        "cylinder lies along the part y axis (parallel to the robot's y, across the robot's "
-        "reach), the 250 mm branch rises in the part x-z plane, axis (-cos g, 0, sin g), "
-        "leaning toward the robot (-x) so the torch, pointing at P, approaches from the robot "
-        "side and the whole weld is in front of the wrist. Inclination g = "
+        "the weld is their intersection (upper branch). Reconstructed orientation (Fig. 3.7 is "
+        "not legible in the text): the 400 mm cylinder lies along the part x axis (pointing "
+        "away from the robot), the 250 mm branch rises in the part x-z plane, axis "
+        "(cos g, 0, sin g), leaning away from the robot (+x). Of the four horizontal "
+        "orientations (branch leaning away, toward, left, right), a plain 5-DOF "
+        "damped-least-squares IK sweep of the Table 3.5 arm found a within-limits posture "
+        "along the whole weld only for this one (about 5 deg margin with a 0.2 m torch, "
+        "before any redundancy resolution); the others bend joint 5 past 125 deg. "
+        "Inclination g = "
         f"{meta['inclination_deg']:.3f} deg: the printed length 1829 mm (L1654) is not "
         "reached with perpendicular axes (1618 mm), g = 52.833 deg gives it (computed "
         f"numerically; this path: {meta['length_m'] * 1000:.1f} mm). Part frame eq 3.30 "
-        "(1150, 200, -200) mm, no rotation. Tool axis e = (P - p)/|P - p|; e_t || e6, so the "
+        "(1150, 200, -200) mm, no rotation (unless part_frame is given). Tool axis "
+        "e = (P - p)/|P - p|; e_t || e6, so the "
         f"tool is a pure translation of {tool_length} m along flange z (not printed; a short "
         "straight torch). Speed: the printed 75 mm/min would make one turn last 24 min, but "
         "the near-singular instants 61 s and 194 s (eq 3.33, L1680; 64/197 s in Test II) are "
         f"one turn apart, so one turn takes about 133 s: {meta['speed_m_per_s'] * 1000:.2f} "
         f"mm/s ({meta['speed_m_per_s'] * 60000:.0f} mm/min), {meta['samples']} segments per "
-        "turn. Start at phi = 0 (the branch point farthest from the robot on the x-z plane), "
-        "travelling counter-clockwise about the branch axis. w = k = 0.01 (eqs 3.32, 4.13); "
+        "turn. Start at phi = 0 (the branch point nearest the robot on the x-z plane), "
+        "travelling counter-clockwise seen from the branch's end (about +a2). "
+        "w = k = 0.01 (eqs 3.32, 4.13); "
         "Test III / IV weights (eqs 4.15-4.16, 5.8-5.9) are in path.meta. Two turns."
     )
 
@@ -815,12 +823,11 @@ def m710_tool60(
     if not math.isfinite(tool_angle) or not 0.0 <= tool_angle <= math.pi:
         raise InputError(f"tool_angle must be in [0, pi] rad, got {tool_angle}")
     body, tip = _positive(tool_body, "tool_body"), _positive(tool_tip, "tool_tip")
-    if base_path == "saddle":
-        base = m710_saddle_weld(turns=turns, **path_params)
-    elif base_path == "rectangle":
-        base = m710_rectangle_perp(turns=turns, **path_params)
-    else:
+    bases = {"saddle": m710_saddle_weld, "rectangle": m710_rectangle_perp}
+    if base_path not in bases:
         raise InputError(f"base_path must be 'saddle' or 'rectangle', got {base_path!r}")
+    _check_params(f"m710_tool60 (base_path={base_path!r})", bases[base_path], path_params)
+    base = bases[base_path](turns=turns, **path_params)
     r = rot_y(tool_angle)
     tool = transform(r, np.array([0.0, 0.0, body]) + tip * r[:, 2])
     meta = dict(base.path.meta)
@@ -890,7 +897,17 @@ def get_scenario(name: str, **params) -> Scenario:
         raise InputError(
             f"unknown scenario {name!r}; known scenarios: {', '.join(sorted(SCENARIOS))}"
         ) from None
+    _check_params(name, factory, params)
+    return factory(**params)
+
+
+def _check_params(name: str, factory: Callable[..., Scenario], params: dict) -> None:
+    """Raise InputError naming the accepted parameters when ``params`` do not fit."""
+    sig = inspect.signature(factory)
     try:
-        return factory(**params)
-    except TypeError as exc:
-        raise InputError(f"scenario {name!r}: bad parameters {sorted(params)}: {exc}") from None
+        sig.bind(**params)
+    except TypeError:
+        accepted = [n for n, p in sig.parameters.items() if p.kind != p.VAR_KEYWORD]
+        raise InputError(
+            f"scenario {name!r}: bad parameters {sorted(params)}; accepted: {', '.join(accepted)}"
+        ) from None
