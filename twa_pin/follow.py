@@ -36,7 +36,14 @@ from .kinematics import indices_from_sigma, tcp_kinematics
 from .projectors import get_task, task_projector
 from .result import Result
 from .robot import Robot
-from .secondary import DEFAULT_OMEGA_O, SingularityLatch, as_weights, joint_limit_term
+from .secondary import (
+    DEFAULT_OMEGA_O,
+    SINGULARITY_TASKS,
+    SingularityLatch,
+    as_weights,
+    joint_limit_term,
+    self_motion_gradient,
+)
 from .solvers import (
     SPIN_FREE_METHODS,
     VIRTUAL_JOINT_METHODS,
@@ -64,6 +71,11 @@ class Settings:
         w: joint-limit weights, scalar or ``(n,)`` [0.01, eq. 3.32].
         k: singularity weights, scalar or ``(n,)``; 0 disables the term [0].
         omega_o: ω_ps threshold of the singularity term [5, §4.3.1].
+        singularity_task: ``thesis`` (eq. 4.9: pull toward θ_Ts while ω_ps ≥ ω_o) or a
+            self-motion gradient (beyond the thesis, see
+            :func:`twa_pin.secondary.self_motion_gradient`):
+            ``grad_log_mom``, ``grad_log_cond``, ``grad_log_ps``, applied at every iteration
+            with gain ``k``.
         tol_pos: position tolerance [m].
         tol_tilt: tool-axis tilt tolerance (full orientation for full-pose methods) [rad].
         max_iter: iteration cap per point.
@@ -79,6 +91,7 @@ class Settings:
     w: ArrayLike | float | None = 0.01
     k: ArrayLike | float | None = 0.0
     omega_o: float = DEFAULT_OMEGA_O
+    singularity_task: str = "thesis"
     tol_pos: float = 1e-7
     tol_tilt: float = 1e-7
     max_iter: int = 50
@@ -92,6 +105,11 @@ class Settings:
         """Validate; raises :class:`InputError` naming the bad setting."""
         check_method(self.method)
         get_task(self.task)
+        if self.singularity_task not in SINGULARITY_TASKS:
+            raise InputError(
+                f"unknown singularity_task {self.singularity_task!r}; "
+                f"known: {', '.join(SINGULARITY_TASKS)}"
+            )
         for name in ("omega_o", "tol_pos", "tol_tilt", "max_step", "fail_pos", "fail_tilt"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -202,9 +220,16 @@ class _Follower:
         h_j = joint_limit_term(q, self.mid, w)
         h_s = np.zeros(robot.n)
         if np.any(k > 0):
-            ps = indices_from_sigma(ps_sigma()).ps
-            if self.latch.update(q, ps):
-                h_s = self.latch.term(q, ps, k)
+            if s.singularity_task == "thesis":
+                ps = indices_from_sigma(ps_sigma()).ps
+                if self.latch.update(q, ps):
+                    h_s = self.latch.term(q, ps, k)
+            else:
+                u, slope = self_motion_gradient(
+                    lambda x: tcp_kinematics(robot, x)[1], q, jac, e, s.singularity_task
+                )
+                h_s = slope * (k * u)
+                tcp_kinematics(robot, q)  # restore robot.data at q
         if s.method == "twa":
             proj = task_projector(self.task, e)
             st = twa_step(jac, t, proj, h_j, h_s, s.damping)
@@ -248,7 +273,9 @@ class _Follower:
             q = q + dq
             parts_sum += parts
             damped_any |= damped
-            sing_any |= self.latch.active
+            sing_any |= self.latch.active or (
+                s.singularity_task != "thesis" and bool(np.any(k > 0))
+            )
             it += 1
         sigma = np.linalg.svd(jac, compute_uv=False)
         axis = pose.rotation[:, 2].copy()

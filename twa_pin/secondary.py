@@ -90,3 +90,56 @@ class SingularityLatch:
         if self.theta_ts is None:
             return np.zeros_like(q)
         return k * min(ps, 1e6) * (self.theta_ts - q)
+
+
+# --------------------------------------------------------------------------- beyond eq. 4.9
+
+#: Singularity secondary tasks: the thesis's eq. (4.9) and the self-motion gradients.
+SINGULARITY_TASKS = ("thesis", "grad_log_mom", "grad_log_cond", "grad_log_ps")
+
+
+def _log_index(sigma: np.ndarray, which: str) -> float:
+    """log of ω_mom, ω_cond or ω_ps from singular values (``-inf``/``inf`` when singular)."""
+    smin = max(float(sigma[-1]), 1e-300)
+    log_mom = float(np.sum(np.log(np.maximum(sigma, 1e-300))))
+    log_cond = float(np.log(sigma[0]) - np.log(smin))
+    if which == "grad_log_mom":
+        return log_mom
+    if which == "grad_log_cond":
+        return log_cond
+    return 0.5 * (log_cond - log_mom)  # log ω_ps, eq. (4.6)
+
+
+def self_motion_gradient(
+    jacobian_at, q: np.ndarray, jac: np.ndarray, e: np.ndarray, which: str, eps: float = 1e-6
+) -> tuple[np.ndarray, float]:
+    """Self-motion direction and the slope of a log-index along it (beyond the thesis).
+
+    The self-motion of a spin-free task is the spin about ``e``: joint rates
+    ``u = J⁺ [0; e]`` (``[v; ω]``). The slope ``D = d/ds log ω(q + s u)`` is taken by central
+    differences; the secondary displacement is ``h_S = D · (k ⊙ u)`` for ``grad_log_mom``
+    (climb the manipulability) and ``−D · (k ⊙ u)`` for ``grad_log_cond`` and
+    ``grad_log_ps`` (descend the condition number / parameter of singularity).
+
+    Args:
+        jacobian_at: ``q -> J`` (``(6, n)``, ``[v; ω]``, LOCAL_WORLD_ALIGNED).
+        q: posture ``(n,)``.
+        jac: ``J`` at ``q``.
+        e: tool axis ``(3,)``, base frame.
+        which: one of ``grad_log_mom``, ``grad_log_cond``, ``grad_log_ps``.
+        eps: finite-difference step along ``u`` [rad of spin].
+
+    Returns:
+        ``(u, D)`` with the sign already chosen so that ``D · u`` improves the index.
+    """
+    rhs = np.zeros(6)
+    rhs[3:] = e
+    u = np.linalg.lstsq(jac, rhs, rcond=None)[0]
+    plus = np.linalg.svd(jacobian_at(q + eps * u), compute_uv=False)
+    minus = np.linalg.svd(jacobian_at(q - eps * u), compute_uv=False)
+    slope = (_log_index(plus, which) - _log_index(minus, which)) / (2 * eps)
+    if which != "grad_log_mom":
+        slope = -slope
+    if not np.isfinite(slope):
+        slope = 0.0
+    return u, float(np.clip(slope, -1e3, 1e3))
