@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 from twa_pin.errors import FrameNotFound, InputError, RobotNotFound, URDFError
-from twa_pin.robot import as_transform, catalogue, load_robot, robot_from_urdf_bytes, wrap_to_limits
 from twa_pin.kinematics import frame_pose, tcp_pose
+from twa_pin.robot import as_transform, catalogue, load_robot, robot_from_urdf_bytes, wrap_to_limits
 
 
 def test_catalogue_lists_five_robots():
@@ -37,9 +37,11 @@ def test_tool_forms_agree():
     se3 = pin.SE3(pin.rpy.rpyToMatrix(0.1, 0.2, 0.3), np.array([0.0, 0.1, 0.2]))
     np.testing.assert_allclose(as_transform("0 0.1 0.2 0.1 0.2 0.3"), se3.homogeneous, atol=1e-14)
     np.testing.assert_allclose(as_transform(se3), se3.homogeneous)
-    with pytest.raises(InputError, match="expected 6 numbers"):
+    with pytest.raises(InputError, match="tool needs 6 numbers"):
         as_transform("1 2 3")
-    with pytest.raises(InputError, match="orthonormal"):
+    with pytest.raises(InputError, match="tool: pitch = 'x' is not a number"):
+        as_transform("0 0 0 0 x 0")
+    with pytest.raises(InputError, match="not a rotation"):
         as_transform(np.diag([2.0, 1, 1, 1]))
 
 

@@ -6,6 +6,7 @@ import numpy as np
 
 from twa_pin.projectors import task_projector
 from twa_pin.solvers import (
+    Damping,
     augmented_step,
     gpm_step,
     householder_step,
@@ -14,7 +15,6 @@ from twa_pin.solvers import (
     twa_step,
     virtual_jacobian,
 )
-from twa_pin.solvers import Damping
 
 
 def _case(rng, n=6):

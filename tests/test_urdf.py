@@ -11,7 +11,8 @@ import yourdfpy
 
 from twa_pin.dh import builtin_tables, forward_kinematics, load_dh, parse_dh
 from twa_pin.errors import URDFError
-from twa_pin.urdf import check_urdf_bytes, dh_to_urdf, matrix_to_rpy, rpy_to_matrix
+from twa_pin.frames import matrix_to_rpy, rpy_to_matrix
+from twa_pin.urdf import check_urdf_bytes, dh_to_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ["puma500", "fanuc_m16ib", "fanuc_m710ic50"]
@@ -74,13 +75,16 @@ columns: joint type offset a b alpha min max
 def test_rpy_roundtrip_including_gimbal_lock(rng):
     for _ in range(50):
         r = pin.rpy.rpyToMatrix(*rng.uniform(-3, 3, 3))
-        np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(r)), r, atol=1e-12)
+        np.testing.assert_allclose(rpy_to_matrix(*matrix_to_rpy(r)), r, atol=1e-12)
     r = pin.rpy.rpyToMatrix(0.3, np.pi / 2, -0.2)
-    np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(r)), r, atol=1e-12)
+    np.testing.assert_allclose(rpy_to_matrix(*matrix_to_rpy(r)), r, atol=1e-12)
 
 
 def test_entities_and_broken_xml_refused():
-    xxe = b'<?xml version="1.0"?>\n<!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]>\n<robot name="a">&x;</robot>'
+    xxe = (
+        b'<?xml version="1.0"?>\n<!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]>\n'
+        b'<robot name="a">&x;</robot>'
+    )
     with pytest.raises(URDFError, match="entity"):
         check_urdf_bytes(xxe, "evil.urdf")
     with pytest.raises(URDFError, match=r"broken.urdf:3: XML does not parse"):

@@ -53,7 +53,23 @@ def transform(
 _SPLIT = re.compile(r"[\s,]+")
 
 
-def parse_xyzrpy(text: str) -> np.ndarray:
+def matrix_to_rpy(r: ArrayLike) -> np.ndarray:
+    """URDF roll-pitch-yaw of a rotation matrix: ``R = Rz(yaw)·Ry(pitch)·Rx(roll)``.
+
+    At gimbal lock (pitch = ±90°) the yaw is set to 0 and the rotation put in roll.
+
+    Returns:
+        ``(roll, pitch, yaw)`` [rad], shape ``(3,)``.
+    """
+    r = np.asarray(r, dtype=float)
+    sy = math.hypot(r[0, 0], r[1, 0])
+    pitch = math.atan2(-r[2, 0], sy)
+    if sy > 1e-12:
+        return np.array([math.atan2(r[2, 1], r[2, 2]), pitch, math.atan2(r[1, 0], r[0, 0])])
+    return np.array([math.atan2(-r[1, 2], r[1, 1]), pitch, 0.0])
+
+
+def parse_xyzrpy(text: str, what: str = "part frame") -> np.ndarray:
     """Parse ``"x y z roll pitch yaw"`` (the ``--part-frame`` option) into a 4×4 transform.
 
     Positions in [m], angles in [rad], URDF convention ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
@@ -70,22 +86,21 @@ def parse_xyzrpy(text: str) -> np.ndarray:
         InputError: wrong count, a non-numeric or non-finite value (the message names it).
     """
     if not isinstance(text, str):
-        raise InputError(f"part frame must be a string 'x y z roll pitch yaw', got {text!r}")
+        raise InputError(f"{what} must be a string 'x y z roll pitch yaw', got {text!r}")
     tokens = [tok for tok in _SPLIT.split(text.strip()) if tok]
     names = ("x", "y", "z", "roll", "pitch", "yaw")
     if len(tokens) != 6:
         raise InputError(
-            f"part frame needs 6 numbers 'x y z roll pitch yaw' [m, rad], got {len(tokens)}: "
-            f"{text!r}"
+            f"{what} needs 6 numbers 'x y z roll pitch yaw' [m, rad], got {len(tokens)}: {text!r}"
         )
     values = []
     for name, tok in zip(names, tokens, strict=True):
         try:
             v = float(tok)
         except ValueError:
-            raise InputError(f"part frame: {name} = {tok!r} is not a number") from None
+            raise InputError(f"{what}: {name} = {tok!r} is not a number") from None
         if not math.isfinite(v):
-            raise InputError(f"part frame: {name} = {tok!r} is not finite")
+            raise InputError(f"{what}: {name} = {tok!r} is not finite")
         values.append(v)
     x, y, z, roll, pitch, yaw = values
     return transform(rpy_to_matrix(roll, pitch, yaw), [x, y, z])
@@ -98,7 +113,7 @@ def as_transform(frame, what: str = "part frame") -> np.ndarray:
         InputError: wrong shape, non-finite entries, or a rotation block that is not a rotation.
     """
     if isinstance(frame, str):
-        return parse_xyzrpy(frame)
+        return parse_xyzrpy(frame, what)
     m = frame.homogeneous if hasattr(frame, "homogeneous") else frame
     try:
         m = np.array(m, dtype=float)

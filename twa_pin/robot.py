@@ -25,9 +25,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from . import frames
 from .dh import DHTable, builtin_tables, load_dh
 from .errors import FrameNotFound, InputError, RobotNotFound, URDFError
-from .urdf import check_urdf_bytes, dh_to_urdf, read_urdf_text, rpy_to_matrix
+from .urdf import check_urdf_bytes, dh_to_urdf, read_urdf_text
 
 TCP_FRAME = "tcp"
 
@@ -94,38 +95,17 @@ def as_transform(tool) -> np.ndarray:
         tool: ``None`` (identity), a ``pin.SE3``, a ``(4, 4)`` array, six numbers
             ``x y z roll pitch yaw`` [m, rad] (URDF rpy: ``R = Rz(yaw)·Ry(pitch)·Rx(roll)``),
             or the same six numbers as one whitespace/comma separated string.
+
+    Raises:
+        InputError: naming the value that is not a tool transform.
     """
     if tool is None:
         return np.eye(4)
-    if isinstance(tool, pin.SE3):
-        return np.array(tool.homogeneous)
-    if isinstance(tool, str):
-        parts = tool.replace(",", " ").split()
-        if len(parts) != 6:
-            raise InputError(
-                f"tool {tool!r}: expected 6 numbers 'x y z roll pitch yaw' [m, rad], "
-                f"got {len(parts)}"
-            )
-        try:
-            tool = [float(v) for v in parts]
-        except ValueError:
-            raise InputError(f"tool {tool!r}: not numbers") from None
-    arr = np.asarray(tool, dtype=float)
-    if arr.shape == (6,):
-        if not np.all(np.isfinite(arr)):
-            raise InputError(f"tool {arr.tolist()}: not finite")
-        m = np.eye(4)
-        m[:3, :3] = rpy_to_matrix(arr[3:])
-        m[:3, 3] = arr[:3]
-        return m
-    if arr.shape == (4, 4):
-        r = arr[:3, :3]
-        if not np.all(np.isfinite(arr)) or np.abs(r.T @ r - np.eye(3)).max() > 1e-6:
-            raise InputError("tool transform: the rotation part is not orthonormal")
-        if abs(np.linalg.det(r) - 1.0) > 1e-6 or np.abs(arr[3] - [0, 0, 0, 1]).max() > 1e-12:
-            raise InputError("tool transform: not a proper homogeneous transform")
-        return arr.copy()
-    raise InputError(f"tool: expected SE3, 4x4 or 6 numbers, got shape {arr.shape}")
+    if not isinstance(tool, str | pin.SE3):
+        arr = np.asarray(tool, dtype=float) if np.size(tool) == 6 else None
+        if arr is not None:
+            return frames.as_transform(" ".join(repr(float(v)) for v in arr.reshape(6)), "tool")
+    return frames.as_transform(tool, "tool")
 
 
 # --------------------------------------------------------------------------- robot

@@ -16,7 +16,6 @@ enough for a viewer to show a recognisable arm.
 
 from __future__ import annotations
 
-import math
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -25,6 +24,7 @@ import numpy as np
 
 from .dh import DHTable, joint_split
 from .errors import URDFError
+from .frames import matrix_to_rpy
 
 _ROBOT_COLOR = {"fanuc": "0.96 0.80 0.05 1", "puma": "0.80 0.80 0.82 1"}
 _JOINT_COLOR = "0.25 0.25 0.28 1"
@@ -42,39 +42,6 @@ def _fmt(x: float) -> str:
 
 def _vec(v) -> str:
     return " ".join(_fmt(x) for x in v)
-
-
-def matrix_to_rpy(r: np.ndarray) -> np.ndarray:
-    """URDF roll-pitch-yaw of a rotation matrix: ``R = Rz(yaw)·Ry(pitch)·Rx(roll)``.
-
-    Returns:
-        ``(roll, pitch, yaw)`` [rad], shape ``(3,)``.
-    """
-    r = np.asarray(r, dtype=float)
-    sy = math.hypot(r[0, 0], r[1, 0])
-    if sy > 1e-12:
-        roll = math.atan2(r[2, 1], r[2, 2])
-        pitch = math.atan2(-r[2, 0], sy)
-        yaw = math.atan2(r[1, 0], r[0, 0])
-    else:  # gimbal lock: pitch = ±90°, put everything in roll
-        roll = math.atan2(-r[1, 2], r[1, 1])
-        pitch = math.atan2(-r[2, 0], sy)
-        yaw = 0.0
-    return np.array([roll, pitch, yaw])
-
-
-def rpy_to_matrix(rpy) -> np.ndarray:
-    """Rotation matrix of URDF roll-pitch-yaw ``R = Rz(yaw)·Ry(pitch)·Rx(roll)``, ``(3, 3)``."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
-                              math.cos(y), math.sin(y))  # fmt: skip
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 def _origin(parent: ET.Element, m: np.ndarray) -> None:
