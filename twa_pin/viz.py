@@ -7,7 +7,8 @@ The scene (all under ``/meshcat/twa_pin``, base frame, [m]):
   shape (cylinder, box, sphere or mesh; cylinder rotation and mesh scale are baked into the
   shape's own matrix, so the animated groups keep unit scale: meshcat's
   ``Animation.at_frame`` keeps position and quaternion only);
-* ``robot/<joint>/tcp/axis`` — the tool axis ``e``: a red rod from the TCP back along ``−e``;
+* ``robot/<joint>/tcp/axis`` — the tool axis ``e``: a red rod along ``e`` centred on the TCP;
+  ``robot/<joint>/tcp/tool`` — a grey rod from the flange to the TCP standing for the tool;
 * ``path`` (blue line) — the desired TCP path ``ToolPath.p``;
 * ``tcp_trace`` (green line) — the reached TCP positions ``Result.tcp``;
 * ``markers/near_limit/<k>`` (orange spheres) — points where a joint is within
@@ -76,6 +77,7 @@ ROOT = "twa_pin"
 PATH_COLOR = 0x1F5FD0
 TRACE_COLOR = 0x10A040
 AXIS_COLOR = 0xD02020
+TOOL_COLOR = 0x8A8A8A
 NEAR_LIMIT_COLOR = 0xFF8C00
 SINGULAR_COLOR = 0xC000C0
 
@@ -184,8 +186,14 @@ def camera_view(
     direction: Sequence[float] | None = None,
     focus: Sequence[float] | None = None,
     fov_deg: float = 75.0,
+    aspect: float = 1.6,
+    margin: float = 0.08,
 ) -> tuple[np.ndarray, np.ndarray]:
     """A camera target and position from which all ``points`` are in view.
+
+    The camera looks at the centre of the points' bounding box from ``direction``; its
+    distance is the smallest at which every point lies inside the view frustum (vertical
+    field ``fov_deg``, horizontal one from ``aspect``), plus ``margin`` of it.
 
     Args:
         points: world points ``(k, 3)`` [m] to keep in view.
@@ -194,23 +202,29 @@ def camera_view(
             direction from the base to ``focus`` and raised by about 25°.
         focus: where the work happens, e.g. the path centroid (default: the points' centre).
         fov_deg: vertical field of view of meshcat's default camera [deg].
+        aspect: width / height of the view the framing must fit.
+        margin: extra distance, as a share of the fitted distance.
 
     Returns:
         ``(target, position)``, both ``(3,)`` [m], base frame.
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    target = 0.5 * (lo + hi)
+    target = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
     if direction is None:
         f = target if focus is None else np.asarray(focus, dtype=float)
         heading = math.atan2(f[1], f[0]) if np.hypot(f[0], f[1]) > 1e-6 else 0.0
         heading -= math.radians(55.0)
         direction = (math.cos(heading), math.sin(heading), 0.45)
-    d = np.asarray(direction, dtype=float)
-    d = d / np.linalg.norm(d)
-    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.2)
-    distance = 1.3 * radius / math.tan(math.radians(fov_deg) / 2.0)
-    return target, target + distance * d
+    back = np.asarray(direction, dtype=float)
+    back = back / np.linalg.norm(back)
+    right = np.cross([0.0, 0.0, 1.0], back)
+    right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-9 else np.array([1.0, 0, 0])
+    up = np.cross(back, right)
+    rel = pts - target
+    tan_v = math.tan(math.radians(fov_deg) / 2.0)
+    need = rel @ back + np.maximum(np.abs(rel @ up) / tan_v, np.abs(rel @ right) / (tan_v * aspect))
+    distance = max(float(need.max()), 0.3) * (1.0 + margin)
+    return target, target + distance * back
 
 
 # --------------------------------------------------------------------------- robot geometry
@@ -317,7 +331,8 @@ def _check(robot: Robot, result: Result) -> None:
         raise InputError(f"expected a Result, got {type(result).__name__}")
     if result.q.ndim != 2 or result.q.shape[1] != robot.n or len(result) < 1:
         raise InputError(
-            f"result q has shape {np.shape(result.q)}: {robot.name} needs (N ≥ 1, {robot.n})"
+            f"result q has shape {np.shape(result.q)}: {robot.name} has {robot.n} joints, "
+            f"expected (N ≥ 1, {robot.n})"
         )
     if not np.all(np.isfinite(result.q)):
         raise InputError("result q is not finite")
@@ -345,16 +360,33 @@ def _add_robot(vis: meshcat.Visualizer, robot: Robot, q0: np.ndarray) -> list[st
 
 
 def _add_tool_axis(vis: meshcat.Visualizer, robot: Robot, joint_names: list[str], length: float):
-    """A rod from the TCP back along −e, attached to the TCP's parent joint (static)."""
+    """A rod along e centred on the TCP, attached to the TCP's parent joint (static)."""
     frame = robot.model.frames[robot.tcp_frame]
     parent = joint_names[frame.parentJoint]
     node = vis[f"robot/{parent}/tcp"]
     node.set_transform(np.array(frame.placement.homogeneous))
-    offset = np.eye(4)
-    offset[2, 3] = -0.5 * length
-    rod = _Shaped(mg.Cylinder(length, radius=0.008), offset @ _Y_TO_Z)
+    rod = _Shaped(mg.Cylinder(length, radius=0.008), _Y_TO_Z)
     _set_object(node["axis"], rod, mg.MeshPhongMaterial(color=AXIS_COLOR))
+    body = _tool_body(robot.tool)
+    if body is not None:
+        _set_object(node["tool"], body, mg.MeshPhongMaterial(color=TOOL_COLOR))
     _set_object(node["tip"], mg.Sphere(0.014), mg.MeshPhongMaterial(color=AXIS_COLOR))
+
+
+def _tool_body(tool: np.ndarray) -> _Shaped | None:
+    """A plain rod from the flange to the TCP, in TCP coordinates (the URDF has no tool)."""
+    r, t = tool[:3, :3], tool[:3, 3]
+    flange = -r.T @ t  # flange origin seen from the TCP frame
+    length = float(np.linalg.norm(flange))
+    if length < 0.01:
+        return None
+    y = flange / length
+    x = np.cross(y, [0.0, 0.0, 1.0] if abs(y[2]) < 0.9 else [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    m = np.eye(4)
+    m[:3, :3] = np.column_stack([x, y, np.cross(x, y)])
+    m[:3, 3] = 0.5 * flange
+    return _Shaped(mg.Cylinder(length, radius=0.015), m)
 
 
 def _add_markers(
