@@ -68,6 +68,10 @@ HEADER_KEYS = (
 )
 MAX_FILE_BYTES = 1_000_000
 MAX_JOINTS = 64
+#: Largest plausible sum of |a| + |b| [m]; above it the lengths are in another unit.
+MAX_REACH = 50.0
+#: Largest plausible revolute joint limit [rad]; above it the limits are in degrees.
+MAX_REVOLUTE_LIMIT = 4 * math.pi
 
 _NUMBER = r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
 _VALUE_RE = re.compile(
@@ -364,6 +368,7 @@ def _build_table(header, rows, source_name) -> DHTable:
         _row_to_joint(lineno, cells, columns, (length, angle, limit_angle), source_name, i + 1)
         for i, (lineno, cells) in enumerate(rows)
     )
+    _check_units(header, joints, [lineno for lineno, _ in rows], source_name)
     return DHTable(
         name=name,
         title=_header(header, "title", source_name, name)[0],
@@ -374,6 +379,45 @@ def _build_table(header, rows, source_name) -> DHTable:
         notes=_header(header, "notes", source_name, "")[0],
         path=None if source_name == "<string>" else source_name,
     )
+
+
+def _check_units(header, joints, lines, source_name) -> None:
+    """Refuse tables whose numbers only make sense in another unit than the header's.
+
+    A reach above :data:`MAX_REACH` metres means lengths written in mm under
+    ``length_unit: m``; a twist or offset above 2π, or a revolute limit above
+    :data:`MAX_REVOLUTE_LIMIT`, means degrees under ``angle_unit: rad``.
+    """
+    reach = sum(abs(j.a) + abs(j.b) for j in joints)
+    if reach > MAX_REACH:
+        unit, lineno = header["length_unit"]
+        raise DHTableError(
+            source_name,
+            lineno,
+            f"the lengths add up to {reach:.4g} m (more than {MAX_REACH:g} m): wrong unit "
+            f"'{unit}'? (mm tables need 'length_unit: mm')",
+            "length_unit",
+        )
+    for joint, lineno in zip(joints, lines, strict=True):
+        for col, value in (("alpha", joint.alpha), ("offset", joint.offset)):
+            if abs(value) > 2 * math.pi + 1e-9:
+                raise DHTableError(
+                    source_name,
+                    lineno,
+                    f"{col} of {value:.4g} rad is more than 2π: angles in degrees? "
+                    "(use 'angle_unit: deg')",
+                    col,
+                )
+        if joint.kind == "revolute":
+            for col, value in (("min", joint.lower), ("max", joint.upper)):
+                if abs(value) > MAX_REVOLUTE_LIMIT:
+                    raise DHTableError(
+                        source_name,
+                        lineno,
+                        f"revolute limit of {value:.4g} rad is more than 4π: limits in "
+                        "degrees? (use 'limit_angle_unit: deg')",
+                        col,
+                    )
 
 
 def _row_to_joint(lineno, cells, columns, units, source_name, expect) -> DHJoint:

@@ -60,6 +60,7 @@ __all__ = [
     "APT_EXTENSIONS",
     "CSV_EXTENSIONS",
     "MAX_BYTES",
+    "MAX_COORDINATE",
     "MAX_POINTS",
     "ORIENT_LEVER",
     "load_path",
@@ -72,6 +73,8 @@ __all__ = [
 MAX_BYTES = 512 * 1024 * 1024
 #: Largest number of path points accepted.
 MAX_POINTS = 5_000_000
+#: Largest coordinate accepted [m]: beyond it a file is in another unit (mm, inches).
+MAX_COORDINATE = 100.0
 #: Lever arm [m] that turns a tool-axis rotation [rad] into a distance for timing.
 ORIENT_LEVER = 0.1
 
@@ -543,7 +546,24 @@ def _build(pts: _Points, source: str, kind: str, speed: float | None) -> ToolPat
         return _build_checked(pts, source, kind, speed)
 
 
+def _check_magnitudes(pts: _Points, source: str, kind: str) -> None:
+    """Refuse coordinates no robot reaches: above :data:`MAX_COORDINATE` metres the file is
+    almost surely in millimetres (CSV is in metres; APT without ``UNITS`` too)."""
+    p = np.abs(np.asarray(pts.p, dtype=float))
+    if p.size == 0 or p.max() <= MAX_COORDINATE:
+        return
+    row, col = np.unravel_index(int(np.argmax(p > MAX_COORDINATE)), p.shape)
+    hint = "CSV coordinates are metres" if kind == "csv" else "add UNITS/MM for millimetres"
+    raise PathFileError(
+        source,
+        pts.lines[row],
+        f"coordinate {pts.p[row][col]:.6g} m is beyond {MAX_COORDINATE:g} m: wrong unit? ({hint})",
+        field="xyz"[col],
+    )
+
+
 def _build_checked(pts: _Points, source: str, kind: str, speed: float | None) -> ToolPath:
+    _check_magnitudes(pts, source, kind)
     meta = {"source": source, "format": kind, **pts.meta}
     if pts.t is not None:
         t = np.asarray(pts.t)

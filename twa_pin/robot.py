@@ -15,8 +15,11 @@ Catalogue:
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import sys
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -233,11 +236,38 @@ def _set_tcp(model: pin.Model, flange: int, tool: np.ndarray) -> int:
     )
 
 
-def _build_model(urdf_text: str, source_name: str) -> pin.Model:
+@contextlib.contextmanager
+def _captured_stderr_fd(sink: list[str]):
+    """Capture what C++ code writes to file descriptor 2 (urdfdom prints its parse errors
+    there), so that the command line shows one line instead; the text goes to ``sink``."""
     try:
-        model = pin.buildModelFromXML(urdf_text)
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no usable fd 2 (embedded interpreter): leave it alone
+        yield
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            sink.append(tmp.read(65536).decode("utf-8", "replace"))
+
+
+def _build_model(urdf_text: str, source_name: str) -> pin.Model:
+    noise: list[str] = []
+    try:
+        with _captured_stderr_fd(noise):
+            model = pin.buildModelFromXML(urdf_text)
     except (RuntimeError, ValueError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        detail = [ln.strip()[6:].strip() for ln in "".join(noise).splitlines()]
+        detail = [d for d in detail if d and not d.startswith("at line")]
+        if detail:  # urdfdom's first complaint is the useful one
+            msg = f"{detail[0]} ({msg})"
         raise URDFError(source_name, None, f"Pinocchio cannot build a model: {msg}") from None
     if model.nq != model.nv:
         names = [

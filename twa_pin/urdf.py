@@ -210,7 +210,207 @@ def check_urdf_bytes(raw: bytes, source_name: str = "<string>") -> str:
         raise URDFError(source_name, line, f"XML does not parse: {exc.msg}") from None
     if root.tag != "robot":
         raise URDFError(source_name, 1, f"root element is <{root.tag}>, expected <robot>")
+    check_urdf_structure(text, source_name)
     return text
+
+
+# --------------------------------------------------------------------------- URDF checks
+
+#: Attributes read as numbers, by element: (attribute, count) — checked finite before
+#: Pinocchio sees the text, so that a bad value is reported with its line and field.
+_NUMERIC_ATTRS = {
+    "origin": (("xyz", 3), ("rpy", 3)),
+    "axis": (("xyz", 3),),
+    "limit": (("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)),
+    "mass": (("value", 1),),
+    "inertia": tuple((k, 1) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")),
+    "box": (("size", 3),),
+    "cylinder": (("radius", 1), ("length", 1)),
+    "sphere": (("radius", 1),),
+    "mesh": (("scale", 3),),
+    "dynamics": (("damping", 1), ("friction", 1)),
+}
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+def _numbers(value: str, count: int, source_name: str, line: int, field: str) -> list[float]:
+    parts = value.split()
+    if len(parts) != count:
+        raise URDFError(source_name, line, f"{value[:60]!r}: expected {count} numbers", field)
+    out = []
+    for part in parts:
+        try:
+            v = float(part)
+        except ValueError:
+            raise URDFError(source_name, line, f"{part[:40]!r} is not a number", field) from None
+        if not np.isfinite(v):
+            raise URDFError(source_name, line, f"{part[:40]!r} is not finite", field)
+        out.append(v)
+    return out
+
+
+def check_urdf_structure(text: str, source_name: str = "<string>") -> None:
+    """Checks Pinocchio's URDF parser reports only as "not a valid URDF model".
+
+    Every numeric attribute of :data:`_NUMERIC_ATTRS` must hold finite numbers; joints need a
+    known ``type``, a ``parent`` and ``child`` link that exist, a non-zero ``axis``, and (for
+    revolute and prismatic joints) a ``limit`` with ``lower <= upper``; link and joint names
+    are unique. The text must already be well-formed XML without DTD
+    (:func:`check_urdf_bytes`); it is parsed with expat to know each element's line.
+
+    Raises:
+        URDFError: naming the file, line and attribute (``field``) at fault.
+    """
+    import xml.parsers.expat
+
+    parser = xml.parsers.expat.ParserCreate()
+    links: set[str] = set()
+    joints: dict[str, dict] = {}
+    stack: list[str] = []
+    current: dict | None = None
+
+    def refuse(*_args):  # no entity of any kind reaches a URDF (belt and braces)
+        raise URDFError(source_name, parser.CurrentLineNumber, "entities are not allowed")
+
+    def start(tag, attrs):
+        nonlocal current
+        line = parser.CurrentLineNumber
+        parent = stack[-1] if stack else None
+        stack.append(tag)
+        for attr, count in _NUMERIC_ATTRS.get(tag, ()):
+            if attr in attrs:
+                vals = _numbers(attrs[attr], count, source_name, line, f"{tag}/@{attr}")
+                if tag == "axis" and not any(vals):
+                    raise URDFError(source_name, line, "joint axis is zero", "axis/@xyz")
+                if tag in ("box", "cylinder", "sphere") and min(vals) < 0:
+                    raise URDFError(source_name, line, "negative size", f"{tag}/@{attr}")
+        if tag == "link" and parent == "robot":
+            name = attrs.get("name", "")
+            if not name:
+                raise URDFError(source_name, line, "link without a name", "link/@name")
+            if name in links:
+                raise URDFError(source_name, line, f"link {name!r} defined twice", "link/@name")
+            links.add(name)
+        elif tag == "joint" and parent == "robot":
+            name = attrs.get("name", "")
+            kind = attrs.get("type", "")
+            if not name or name in joints:
+                why = "joint without a name" if not name else f"joint {name!r} defined twice"
+                raise URDFError(source_name, line, why, "joint/@name")
+            if kind not in JOINT_TYPES:
+                raise URDFError(
+                    source_name,
+                    line,
+                    f"joint {name!r} has type {kind!r}; known: {', '.join(JOINT_TYPES)}",
+                    "joint/@type",
+                )
+            current = joints[name] = {"line": line, "type": kind}
+        elif current is not None and parent == "joint" and tag in ("parent", "child"):
+            current[tag] = (attrs.get("link", ""), line)
+        elif current is not None and parent == "joint" and tag == "limit":
+            current["limit"] = (attrs, line)
+
+    def end(tag):
+        nonlocal current
+        stack.pop()
+        if tag == "joint" and stack == ["robot"]:
+            current = None
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.EntityDeclHandler = refuse
+    parser.ExternalEntityRefHandler = refuse
+    try:
+        parser.Parse(text, True)
+    except xml.parsers.expat.ExpatError as exc:  # pragma: no cover - ET parsed it already
+        raise URDFError(source_name, exc.lineno, f"XML does not parse: {exc}") from None
+    for name, j in joints.items():
+        for role in ("parent", "child"):
+            if role not in j:
+                raise URDFError(source_name, j["line"], f"joint {name!r} has no <{role}>", role)
+            link, line = j[role]
+            if link not in links:
+                raise URDFError(
+                    source_name, line, f"joint {name!r}: {role} link {link!r} is not defined", role
+                )
+        if j["type"] in ("revolute", "prismatic"):
+            if "limit" not in j:
+                raise URDFError(
+                    source_name, j["line"], f"{j['type']} joint {name!r} has no <limit>", "limit"
+                )
+            attrs, line = j["limit"]
+            for key in ("lower", "upper"):
+                if key not in attrs:
+                    raise URDFError(
+                        source_name, line, f"joint {name!r}: limit without {key}", f"limit/@{key}"
+                    )
+            if float(attrs["lower"]) > float(attrs["upper"]):
+                raise URDFError(
+                    source_name, line, f"joint {name!r}: lower limit > upper", "limit/@lower"
+                )
+
+
+# --------------------------------------------------------------------------- mesh paths
+
+
+def resolve_mesh_uri(uri: str, roots) -> Path:
+    """The file a URDF mesh reference names, found only inside the given root folders.
+
+    Accepted forms: ``package://<pkg>/<rest>`` (looked up as ``<root>/<pkg>/<rest>``, then
+    ``<root>/<rest>`` for a root that *is* the package folder), ``file://<path>``, and plain
+    paths — relative ones against each root, absolute ones only when they lie inside a root.
+    Symbolic links and ``..`` are resolved first, so nothing outside the roots is ever
+    returned. Other schemes (``http://``...) are refused: nothing is downloaded.
+
+    Args:
+        uri: the ``filename`` attribute of a ``<mesh>`` element (or a path Pinocchio resolved).
+        roots: folders the user allows (the URDF's folder, ``package_dirs``).
+
+    Returns:
+        The resolved, existing file.
+
+    Raises:
+        URDFError: empty or non-text URI, unknown scheme, an escape from the roots, or a file
+            found in none of them; the message names the URI and the roots.
+    """
+    if not isinstance(uri, str) or not uri or "\x00" in uri:
+        raise URDFError("<mesh>", None, f"bad mesh reference {uri!r}", "mesh/@filename")
+    root_paths = [Path(r).resolve() for r in roots if str(r)]
+    if not root_paths:
+        raise URDFError("<mesh>", None, f"mesh {uri!r}: no root folder given", "mesh/@filename")
+    scheme, sep, rest = uri.partition("://")
+    candidates: list[Path] = []
+    if not sep:
+        given = Path(uri)
+        candidates = [given] if given.is_absolute() else [r / given for r in root_paths]
+    elif scheme == "file":
+        candidates = [Path(rest)] if Path(rest).is_absolute() else [r / rest for r in root_paths]
+    elif scheme == "package":
+        pkg, _, inner = rest.partition("/")
+        if not pkg or not inner:
+            raise URDFError("<mesh>", None, f"malformed package URI {uri!r}", "mesh/@filename")
+        for r in root_paths:
+            candidates.append(r / pkg / inner)
+            if r.name == pkg:
+                candidates.append(r / inner)
+    else:
+        raise URDFError(
+            "<mesh>", None, f"mesh {uri!r}: scheme {scheme!r} refused", "mesh/@filename"
+        )
+    escaped = False
+    for cand in candidates:
+        real = cand.resolve()
+        if not any(real.is_relative_to(r) for r in root_paths):
+            escaped = True
+            continue
+        if real.is_file():
+            return real
+    where = ", ".join(str(r) for r in root_paths)
+    if escaped:
+        raise URDFError(
+            "<mesh>", None, f"mesh {uri!r} resolves outside the allowed roots ({where})", "mesh"
+        )
+    raise URDFError("<mesh>", None, f"mesh {uri!r} not found under {where}", "mesh/@filename")
 
 
 def write_builtin_urdfs(out_dir: str | Path) -> list[Path]:
