@@ -609,8 +609,7 @@ def numeric_ik(
     target = _pose_se3(pose)
 
     def error(q):
-        cur = pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame)
-        del q
+        cur = _placement(robot, q)
         return pin.log6(cur.actInv(target)).vector
 
     def jacobian(q):
@@ -624,14 +623,20 @@ def numeric_ik(
     return _solve_seeds(robot, _seeds(robot, q_seed, n_random, seed), error, jacobian, opts)
 
 
+def _placement(robot: Robot, q: np.ndarray) -> pin.SE3:
+    """TCP pose at ``q`` (runs ``forwardKinematics`` and ``updateFramePlacement``)."""
+    pin.forwardKinematics(robot.model, robot.data, q)
+    return pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame)
+
+
 def _solve_seeds(robot, seeds, error, jacobian, opts) -> IKSolutions:
     """Run damped least squares from each seed; keep, dedupe and sort the converged ones."""
     found, errs = [], []
     for q0 in seeds:
         q = np.array(q0, dtype=float)
         for _ in range(opts["max_iter"]):
-            jac = jacobian(q)  # runs the forward kinematics of q
             err = error(q)
+            jac = jacobian(q)
             if np.linalg.norm(err) < opts["tol"]:
                 break
             dq = _dls_step(jac, err, opts["damping"])
@@ -639,7 +644,6 @@ def _solve_seeds(robot, seeds, error, jacobian, opts) -> IKSolutions:
             if norm > opts["step_max"]:
                 dq *= opts["step_max"] / norm
             q = pin.integrate(robot.model, q, dq)
-        pin.forwardKinematics(robot.model, robot.data, q)
         final = float(np.linalg.norm(error(q)))
         if final < max(opts["tol"] * 10, 1e-9):
             found.append(q)
@@ -731,14 +735,13 @@ def ik_5dof(
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
     def error(q):
-        cur = pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame)
-        del q
+        cur = _placement(robot, q)
         axis = cur.rotation[:, 2]
         return np.concatenate([p_d - cur.translation, _tilt(axis, e_d)])
 
     def jacobian(q):
         jac = pin.computeFrameJacobian(robot.model, robot.data, q, robot.tcp_frame, lwa)
-        axis = robot.data.oMf[robot.tcp_frame].rotation[:, 2]
+        axis = _placement(robot, q).rotation[:, 2]
         jac = jac.copy()
         jac[3:] -= np.outer(axis, axis @ jac[3:])
         return jac

@@ -637,7 +637,7 @@ def trajectory_result(
             v = _vect(pose.rotation.T @ desired)
             orient[k] = float(np.hypot(v[0], v[1]))
     pos_error = np.linalg.norm(path.p - tcp, axis=1)
-    tilt = np.arccos(np.clip(np.sum(axis * path.e, axis=1), -1.0, 1.0))
+    tilt = np.arctan2(np.linalg.norm(np.cross(axis, path.e), axis=1), np.sum(axis * path.e, axis=1))
     if psi is None:
         orient = tilt.copy()
     return Result(
