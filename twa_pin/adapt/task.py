@@ -1,0 +1,126 @@
+"""The task an adaptation works on: robot, tool path, start posture and solver settings.
+
+Both adaptations (chapters 5 and 6) run TWA many times on the same task with different
+weights. :class:`AdaptTask` fixes everything else once — in particular the start posture,
+solved once by :func:`twa_pin.posture.initial_posture`, so that two trials differ only by
+their weights and their scores can be compared.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InputError
+from ..follow import Settings, follow_path
+from ..result import Result
+from ..robot import Robot, load_robot
+from ..secondary import as_weights
+from ..toolpath import ToolPath
+
+__all__ = ["AdaptTask", "robot_with_limits", "scenario_task", "subsample"]
+
+
+def subsample(path: ToolPath, stride: int = 1, turns: int = 1) -> ToolPath:
+    """Every ``stride``-th point of ``path`` (the last point always kept), run ``turns`` times.
+
+    Used to keep tests and searches short: the search runs on a coarse copy of the path and
+    the reproduction evaluates the adapted weights on the full one.
+    """
+    if int(stride) != stride or stride < 1:
+        raise InputError(f"stride must be an integer >= 1, got {stride!r}")
+    idx = np.arange(0, len(path), int(stride))
+    if idx[-1] != len(path) - 1:
+        idx = np.append(idx, len(path) - 1)
+    x_ref = None if path.x_ref is None else path.x_ref[idx]
+    short = ToolPath(path.t[idx], path.p[idx], path.e[idx], x_ref, path.name, dict(path.meta))
+    return short.repeated(turns) if turns > 1 else short
+
+
+def robot_with_limits(robot: Robot, limits: dict[int, tuple[float, float]] | None) -> Robot:
+    """A copy of ``robot`` whose joint limits are overridden by ``{joint 1..n: (min, max)}``
+    [rad] (a scenario's :attr:`~twa_pin.scenarios.Scenario.joint_limits`); ``None``: as is."""
+    if not limits:
+        return robot
+    out = robot.with_tool(robot.tool)
+    for j, (lo, hi) in limits.items():
+        if not 1 <= int(j) <= out.n or not lo < hi:
+            raise InputError(f"joint limit override {j}: ({lo}, {hi}) is not valid")
+        out.lower[int(j) - 1], out.upper[int(j) - 1] = float(lo), float(hi)
+    out.model.lowerPositionLimit = out.lower.copy()
+    out.model.upperPositionLimit = out.upper.copy()
+    return out
+
+
+@dataclass
+class AdaptTask:
+    """What stays fixed while the weights are adapted.
+
+    Attributes:
+        robot: the robot with its tool.
+        path: the tool path (base frame).
+        q0: start posture ``(n,)`` [rad]; ``None`` is solved once in :meth:`ready`.
+        w0: initial joint-limit weights ``(n,)`` (eq. 5.5: 0.01).
+        k0: initial singularity weights ``(n,)`` (eq. 5.5: 0.01).
+        overrides: other :class:`twa_pin.follow.Settings` fields (``omega_o``, ``max_iter`` …).
+    """
+
+    robot: Robot
+    path: ToolPath
+    q0: np.ndarray | None = None
+    w0: ArrayLike | float = 0.01
+    k0: ArrayLike | float = 0.01
+    overrides: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.w0 = as_weights(self.w0, self.robot.n, "w0")
+        self.k0 = as_weights(self.k0, self.robot.n, "k0")
+        self.overrides = {
+            k: v for k, v in dict(self.overrides).items() if k not in ("w", "k", "method")
+        }
+
+    def ready(self) -> AdaptTask:
+        """Solve the start posture once (if not given); returns ``self``."""
+        if self.q0 is None:
+            from ..posture import initial_posture
+
+            s = Settings(**{**Settings().__dict__, **self.overrides, "w": self.w0})
+            self.q0 = initial_posture(self.robot, self.path, s)
+        else:
+            self.q0 = self.robot.check_q(self.q0, "q0")
+        return self
+
+    def run(self, w: ArrayLike, k: ArrayLike, **extra) -> Result:
+        """TWA along the path with these weights (``(n,)`` or ``(N, n)`` profiles).
+
+        Raises:
+            UnreachablePoint: as :func:`twa_pin.follow.follow_path`.
+        """
+        self.ready()
+        return follow_path(
+            self.robot, self.path, self.q0, method="twa", w=w, k=k, **{**self.overrides, **extra}
+        )
+
+
+def scenario_task(
+    name: str, *, stride: int = 1, turns: int | None = None, **overrides
+) -> tuple[AdaptTask, object]:
+    """An :class:`AdaptTask` for a registered scenario (read at run time), with the
+    scenario's joint-limit overrides applied; returns ``(task, scenario)``.
+
+    Args:
+        name: scenario name (:func:`twa_pin.scenarios.get_scenario`).
+        stride: keep every ``stride``-th path point (:func:`subsample`).
+        turns: turns of the path; ``None``: the scenario's.
+        **overrides: :class:`twa_pin.follow.Settings` fields.
+    """
+    from ..scenarios import get_scenario
+
+    sc = get_scenario(name)
+    robot = robot_with_limits(load_robot(sc.robot, tool=sc.tool), sc.joint_limits)
+    path = subsample(sc.path, stride, sc.turns if turns is None else turns)
+    w0 = 0.01 if sc.w is None else sc.w
+    k0 = 0.01 if sc.k is None else sc.k
+    return AdaptTask(robot, path, sc.q0, w0, k0, overrides), sc
