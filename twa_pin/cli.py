@@ -1,8 +1,22 @@
 """The ``twa-pin`` command.
 
-Exit status: 0 success; 2 bad input (one line naming the file, line or value); 3 a path point
-the robot cannot reach (what was solved up to it is written); 4 a trajectory that was solved
-but violates a joint limit or the speed bound (``solve --strict`` only); 130 interrupted.
+Exit status (each case is listed with its test in ``docs/robustness.md``):
+
+* **0** — success. Also for ``solve`` without ``--strict`` when the trajectory leaves a joint
+  limit or the ``--speed-limit`` bound: ``metrics.json`` then says so (``within_limits``,
+  ``within_speed_limits``), and a path through a singularity that was solved with damped
+  steps (``damped_steps``, ``events`` in ``metrics.json``).
+* **2** — bad input, one line ``twa-pin: error: <file>:<line>: field '<f>': <what>``: DH
+  tables, URDFs (DTD/entities refused), CSV and APT/CL files that are truncated, binary,
+  huge, NaN/inf-laden, in a wrong unit or missing records; bad option values; a non-empty
+  output folder without ``--force``; unknown robot or scenario. Nothing is written.
+* **3** — a path point the robot cannot reach: the message names the point (index, time,
+  position) and its distance from reach [m]; ``joints.csv`` and ``metrics.json`` (with
+  ``stopped_at_point``) are written for the points solved before it.
+* **4** — ``solve --strict`` only: the solved trajectory violates a joint limit or the
+  ``--speed-limit`` bound (files are written).
+* **130** — interrupted (Ctrl-C); every file already written is complete (atomic writes).
+
 No traceback is printed for these; ``TWA_PIN_DEBUG=1`` shows one.
 """
 
@@ -117,10 +131,10 @@ def _solve_inputs(args):
     return robot, path, q0, overrides
 
 
-def _write_outputs(out, robot, result, html: bool, extra=None) -> list[Path]:
+def _write_outputs(out, robot, result, html: bool, extra=None, speed_limit=None) -> list[Path]:
     from .output import write_result
 
-    files = write_result(out, result, extra)
+    files = write_result(out, result, extra, speed_limit=speed_limit)
     try:
         from .plots import save_standard_plots
     except ImportError:  # pragma: no cover - plots module is part of the package
@@ -139,16 +153,22 @@ def cmd_solve(args) -> int:
     from .output import prepare_out_dir
 
     robot, path, q0, overrides = _solve_inputs(args)
+    speed_limit = None
+    if getattr(args, "speed_limit", None) is not None:
+        speed_limit = _floats(args.speed_limit, "--speed-limit", robot.n)
+        if np.any(speed_limit <= 0):
+            raise InputError(f"--speed-limit: {args.speed_limit!r} must be positive [rad/s]")
     out = prepare_out_dir(args.out, args.force)
     try:
         result = follow_path(robot, path, q0, **overrides)
     except UnreachablePoint as exc:
         if exc.partial is not None:
-            files = _write_outputs(out, robot, exc.partial, False, {"stopped_at_point": exc.index})
+            extra = {"stopped_at_point": exc.index, "stopped_distance": float(exc.distance)}
+            files = _write_outputs(out, robot, exc.partial, False, extra, speed_limit)
             _say(f"wrote {len(files)} files for the {len(exc.partial)} points solved to {out}")
         raise
-    files = _write_outputs(out, robot, result, args.html)
-    m = result.metrics()
+    files = _write_outputs(out, robot, result, args.html, speed_limit=speed_limit)
+    m = result.metrics(speed_limit=speed_limit)
     _say(
         f"{robot.name} {result.method}: {len(result)} points, within limits: "
         f"{m['within_limits']}, max position error {m['max_position_error']:.3g} m, "
@@ -156,9 +176,17 @@ def cmd_solve(args) -> int:
     )
     for f in files:
         _say(f"wrote {f}")
-    if args.strict and not m["within_limits"]:
-        print("twa-pin: trajectory violates a joint limit (see metrics.json)", file=sys.stderr)
-        return EXIT_LIMITS
+    if m["damped_steps"]:
+        _say(f"note: {m['damped_steps']} points took damped steps near a singularity")
+    broken = [] if m["within_limits"] else ["a joint limit"]
+    if not m.get("within_speed_limits", True):
+        broken.append("the speed limit")
+    if broken:
+        msg = f"trajectory violates {' and '.join(broken)} (see metrics.json)"
+        if args.strict:
+            print(f"twa-pin: {msg}", file=sys.stderr)
+            return EXIT_LIMITS
+        _say(f"warning: {msg}")
     return 0
 
 
@@ -250,7 +278,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("solve", help="solve a tool path")
     _add_solve_options(p)
     p.add_argument("--html", action="store_true", help="also write replay.html")
-    p.add_argument("--strict", action="store_true", help="exit 4 if a joint limit is violated")
+    p.add_argument(
+        "--speed-limit",
+        help="joint-speed bound(s) [rad/s], 1 or n numbers: reported in metrics.json",
+    )
+    p.add_argument(
+        "--strict", action="store_true", help="exit 4 if a joint limit or the speed limit is broken"
+    )
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("demo", help="the M-710iC/50 saddle weld: RMRC vs TWA")
     p.add_argument("--out", default="twa_pin_demo", help="output folder [twa_pin_demo]")

@@ -74,10 +74,16 @@ def write_json(path: str | Path, obj) -> Path:
     return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True) + "\n")
 
 
-def write_result(out_dir: str | Path, result: Result, extra: dict | None = None) -> list[Path]:
-    """``joints.csv`` and ``metrics.json`` of a result into ``out_dir`` (which must exist)."""
+def write_result(
+    out_dir: str | Path, result: Result, extra: dict | None = None, speed_limit=None
+) -> list[Path]:
+    """``joints.csv`` and ``metrics.json`` of a result into ``out_dir`` (which must exist).
+
+    ``speed_limit`` [rad/s] (scalar or ``(n,)``) is passed to :meth:`Result.metrics`, which
+    then reports ``within_speed_limits``.
+    """
     out_dir = Path(out_dir)
-    metrics = result.metrics()
+    metrics = result.metrics(speed_limit=speed_limit)
     if extra:
         metrics.update(extra)
     return [

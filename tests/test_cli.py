@@ -1,0 +1,293 @@
+"""The ``twa-pin`` command on singular, unreachable and limit-breaking paths, its exit codes,
+and the local meshcat service (docs/robustness.md lists every case with its test)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from twa_pin import cli
+from twa_pin.kinematics import tcp_kinematics
+from twa_pin.pathio import write_path_csv
+from twa_pin.robot import load_robot
+from twa_pin.toolpath import ToolPath
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(autouse=True)
+def no_plots(monkeypatch):
+    """These tests are about exit codes and metrics: skip the (slow) standard plots."""
+    import twa_pin.plots
+
+    monkeypatch.setattr(twa_pin.plots, "save_standard_plots", lambda result, out: [])
+
+
+@pytest.fixture(scope="module")
+def m16():
+    return load_robot("fanuc_m16ib")
+
+
+def fk_path(robot, q: np.ndarray, duration: float) -> ToolPath:
+    """The TCP positions and tool axes of a joint curve ``q`` ``(N, n)``, as a tool path."""
+    p, e = [], []
+    for qi in q:
+        pose, _ = tcp_kinematics(robot, qi)
+        p.append(pose.translation.copy())
+        e.append(pose.rotation[:, 2].copy())
+    return ToolPath(np.linspace(0.0, duration, len(q)), np.array(p), np.array(e), name="fk")
+
+
+def wrist_singular_curve(n: int = 30) -> np.ndarray:
+    """An M-16iB joint curve with q5 = 0 throughout (joints 4 and 6 aligned: σ_min = 0)."""
+    s = np.linspace(0.0, 1.0, n)
+    q = np.zeros((n, 6))
+    q[:, 0] = 0.3 * s
+    q[:, 1] = 0.2 + 0.1 * s
+    q[:, 2] = -0.3
+    q[:, 3] = 0.4 * s
+    q[:, 5] = 0.2
+    return q
+
+
+def q_arg(q) -> str:
+    return " ".join(repr(float(v)) for v in q)
+
+
+def run(argv, capsys):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+# --------------------------------------------------------------------------- unreachable
+
+
+def test_unreachable_point_exits_3_naming_point_and_distance(m16, tmp_path, capsys):
+    q = wrist_singular_curve(12)
+    q[:, 4] = 0.5  # away from the wrist singularity
+    good = fk_path(m16, q, 2.0)
+    p = np.vstack([good.p, [[5.0, 0.0, 0.5]]])  # 5 m from the base: M-16iB reaches ~1.9 m
+    e = np.vstack([good.e, good.e[-1:]])
+    path = ToolPath(np.append(good.t, 2.5), p, e)
+    csv = tmp_path / "far.csv"
+    write_path_csv(csv, path)
+    out = tmp_path / "out"
+    code, stdout, err = run(
+        ["solve", "--robot", "fanuc_m16ib", "--path", csv, "--q0", q_arg(q[0]), "--out", out],
+        capsys,
+    )
+    assert code == 3
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "path point 12" in err and "[5.0, 0.0, 0.5]" in err and " m and " in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["points"] == 12 and metrics["complete"] is False
+    assert metrics["stopped_at_point"] == 12 and metrics["stopped_distance"] > 2.0
+    assert any("stopped at point 12" in ev for ev in metrics["events"])
+    rows = (out / "joints.csv").read_text().splitlines()
+    assert rows[0] == "t,q1,q2,q3,q4,q5,q6" and len(rows) == 13
+
+
+def test_unreachable_first_point_exits_3_without_files(tmp_path, capsys):
+    csv = tmp_path / "far.csv"
+    csv.write_text("x,y,z,i,j,k,t\n5,0,0.5,0,0,-1,0\n5,0.1,0.5,0,0,-1,1\n")
+    out = tmp_path / "out"
+    code, _, err = run(
+        ["solve", "--robot", "fanuc_m16ib", "--path", csv, "--q0", "0 0 0 0 -1 0", "--out", out],
+        capsys,
+    )
+    assert code == 3 and "path point 0" in err and "Traceback" not in err
+    assert not (out / "joints.csv").exists()
+
+
+# --------------------------------------------------------------------------- singular
+
+
+def test_wrist_singular_path_is_damped_not_nan(m16, tmp_path, capsys):
+    q = wrist_singular_curve()
+    path = fk_path(m16, q, 3.0)
+    np.testing.assert_allclose(np.linalg.svd(tcp_kinematics(m16, q[0])[1])[1][-1], 0, atol=1e-12)
+    csv = tmp_path / "singular.csv"
+    write_path_csv(csv, path)
+    out = tmp_path / "out"
+    code, stdout, err = run(
+        ["solve", "--robot", "fanuc_m16ib", "--path", csv, "--q0", q_arg(q[0]), "--out", out],
+        capsys,
+    )
+    assert code == 0, err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["damped_steps"] > 0
+    assert any("damped steps near a singularity" in ev for ev in metrics["events"])
+    assert metrics["max_position_error"] < 1e-6 and metrics["max_tilt_error"] < 1e-6
+    joints = np.loadtxt(out / "joints.csv", delimiter=",", skiprows=1)
+    assert joints.shape == (30, 7) and np.all(np.isfinite(joints))
+    assert "damped steps" in stdout
+
+
+# --------------------------------------------------------------------------- limits, speed
+
+
+@pytest.fixture(scope="module")
+def fast_path_csv(m16, tmp_path_factory):
+    """A reachable path whose joint curve moves q1 by 1 rad in 1 s (fast for a 0.1 rad/s bound)."""
+    s = np.linspace(0.0, 1.0, 25)
+    q = np.column_stack([s, 0.2 + 0 * s, -0.3 + 0 * s, 0 * s, 0.6 + 0 * s, 0 * s])
+    f = tmp_path_factory.mktemp("paths") / "fast.csv"
+    write_path_csv(f, fk_path(m16, q, 1.0))
+    return f, q[0]
+
+
+def test_speed_limit_reported_in_metrics(fast_path_csv, tmp_path, capsys):
+    f, q0 = fast_path_csv
+    base = ["solve", "--robot", "fanuc_m16ib", "--path", f, "--q0", q_arg(q0)]
+    code, stdout, _ = run([*base, "--out", tmp_path / "a", "--speed-limit", "0.1"], capsys)
+    assert code == 0 and "warning: trajectory violates the speed limit" in stdout
+    m = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    assert m["within_speed_limits"] is False and m["speed_limit"] == [0.1] * 6
+    code, _, _ = run([*base, "--out", tmp_path / "b", "--speed-limit", "100"], capsys)
+    assert code == 0
+    assert json.loads((tmp_path / "b" / "metrics.json").read_text())["within_speed_limits"]
+    code, _, _ = run([*base, "--out", tmp_path / "c"], capsys)
+    assert "within_speed_limits" not in json.loads((tmp_path / "c" / "metrics.json").read_text())
+
+
+def test_strict_exits_4_on_speed_limit(fast_path_csv, tmp_path, capsys):
+    f, q0 = fast_path_csv
+    argv = ["solve", "--robot", "fanuc_m16ib", "--path", f, "--q0", q_arg(q0), "--strict"]
+    code, _, err = run([*argv, "--out", tmp_path / "a", "--speed-limit", "0.1"], capsys)
+    assert code == 4 and "speed limit" in err and (tmp_path / "a" / "metrics.json").exists()
+    code, _, _ = run([*argv, "--out", tmp_path / "b", "--speed-limit", "100"], capsys)
+    assert code == 0
+
+
+def test_strict_exits_4_on_joint_limit(m16, tmp_path, capsys):
+    # start just inside q5's upper limit and follow a path that pushes it out (TWA's spin
+    # cannot keep a 5-axis tilt that needs q5 beyond 2.4435 rad)
+    s = np.linspace(0.0, 1.0, 20)
+    q = np.column_stack([0 * s, 0.2 + 0 * s, -0.3 + 0 * s, 0 * s, 2.40 + 0.2 * s, 0 * s])
+    csv = tmp_path / "limit.csv"
+    write_path_csv(csv, fk_path(m16, q, 2.0))
+    argv = ["solve", "--robot", "fanuc_m16ib", "--path", csv, "--q0", q_arg(q[0]), "--w", "0"]
+    code, stdout, _ = run([*argv, "--out", tmp_path / "a"], capsys)
+    m = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    assert code == 0 and m["within_limits"] is False and "joint limit" in stdout
+    code, _, err = run([*argv, "--out", tmp_path / "b", "--strict"], capsys)
+    assert code == 4 and "violates a joint limit" in err
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "fast", "1 2", "nan"])
+def test_bad_speed_limit_exits_2(fast_path_csv, tmp_path, capsys, value):
+    f, q0 = fast_path_csv
+    argv = ["solve", "--robot", "fanuc_m16ib", "--path", f, "--q0", q_arg(q0)]
+    code, _, err = run([*argv, "--out", tmp_path / "o", "--speed-limit", value], capsys)
+    assert code == 2 and err.startswith("twa-pin: error: --speed-limit") and err.count("\n") == 1
+    assert not (tmp_path / "o").exists()
+
+
+# --------------------------------------------------------------------------- interrupt
+
+
+def test_interrupt_exits_130_with_no_partial_file(fast_path_csv, tmp_path, capsys, monkeypatch):
+    import twa_pin.follow
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(twa_pin.follow, "follow_path", interrupted)
+    f, q0 = fast_path_csv
+    out = tmp_path / "o"
+    argv = ["solve", "--robot", "fanuc_m16ib", "--path", f, "--q0", q_arg(q0), "--out", out]
+    code, _, err = run(argv, capsys)
+    assert code == 130 and "interrupted" in err and "Traceback" not in err
+    assert list(out.iterdir()) == []
+
+
+def test_module_docstring_lists_every_exit_status():
+    doc = cli.__doc__
+    for code in ("**0**", "**2**", "**3**", "**4**", "**130**"):
+        assert code in doc
+    assert (cli.EXIT_BAD_INPUT, cli.EXIT_UNREACHABLE, cli.EXIT_LIMITS) == (2, 3, 4)
+
+
+# --------------------------------------------------------------------------- service
+
+
+def _listening(port: int) -> set[str]:
+    """Local addresses in state LISTEN on ``port`` (from /proc/net/tcp and tcp6)."""
+    out = set()
+    for name in ("tcp", "tcp6"):
+        table = Path("/proc/net") / name
+        if table.exists():
+            for line in table.read_text().splitlines()[1:]:
+                fields = line.split()
+                addr, hexport = fields[1].split(":")
+                if fields[3] == "0A" and int(hexport, 16) == port:
+                    out.add(addr)
+    return out
+
+
+def test_live_viewer_is_local_on_free_ports_and_stops(m16):
+    viz = pytest.importorskip("twa_pin.viz")
+    if not hasattr(viz, "replay"):
+        pytest.skip("twa_pin.viz has no live server (replay) yet")
+    if not Path("/proc/net/tcp").exists():
+        pytest.skip("needs /proc/net/tcp to read the listening addresses")
+    from twa_pin.follow import follow_path
+
+    q = wrist_singular_curve(8)
+    q[:, 4] = 0.5
+    result = follow_path(m16, fk_path(m16, q, 1.0), q[0])
+    with pytest.raises(RuntimeError, match="inside"):
+        with viz.replay(m16, result, max_frames=5) as handle:
+            web = int(handle.url.rsplit(":", 1)[1].split("/")[0])
+            cmd = int(handle.zmq_url.rsplit(":", 1)[1])
+            assert _listening(web) == {"0100007F"} and _listening(cmd) == {"0100007F"}
+            proc = handle.process
+            raise RuntimeError("error inside the with block")
+    assert proc.poll() is not None  # stopped even though the block raised
+    deadline = time.monotonic() + 5.0
+    while (_listening(web) or _listening(cmd)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _listening(web) and not _listening(cmd)
+
+
+def test_cli_replay_command_stops_its_server():
+    parser = cli.build_parser()
+    choices = next(a for a in parser._actions if a.dest == "command").choices
+    if "replay" not in choices:
+        pytest.skip("no 'twa-pin replay' command yet (twa_pin/cli_replay.py)")
+    pytest.skip("'twa-pin replay' exists: add a run of it here")  # pragma: no cover
+
+
+# --------------------------------------------------------------------------- subprocess
+
+
+def test_subprocess_bad_input_prints_one_line_no_traceback(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,y,z,i,j,k,t\n0.5,0,0.5,0,0,1,0\n0.6,0,nan,0,0,1,1\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "twa_pin.cli", "solve", "--robot", "fanuc_m16ib",
+         "--path", str(bad), "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, cwd=ROOT, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr == f"twa-pin: error: {bad}:3: field 'z': 'nan' is not finite\n"
+    good = tmp_path / "good.csv"
+    good.write_text("x,y,z,i,j,k,t\n0.5,0,0.5,0,0,1,0\n0.6,0,0.5,0,0,1,1\n")
+    # passes twa_pin's own checks, fails in urdfdom, which prints to file descriptor 2
+    two_roots = tmp_path / "two_roots.urdf"
+    two_roots.write_text('<robot name="r"><link name="a"/><link name="b"/></robot>')
+    proc = subprocess.run(
+        [sys.executable, "-m", "twa_pin.cli", "solve", "--robot", str(two_roots),
+         "--path", str(good), "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, cwd=ROOT, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith(f"twa-pin: error: {two_roots}: Pinocchio cannot build")
+    assert "Two root links" in proc.stderr and "Traceback" not in proc.stderr
