@@ -8,6 +8,8 @@ when ``/usr/bin/chromium`` or ``/usr/bin/chromedriver`` is missing (Debian/Ubunt
 
 from __future__ import annotations
 
+import os
+
 import base64
 import io
 import re
@@ -276,6 +278,8 @@ def arm_pixels(png: bytes) -> tuple[int, int]:
 @pytest.fixture
 def chromium(tmp_path):
     if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
+        if os.environ.get("TWA_PIN_REQUIRE_BROWSER"):  # set by .ci/run: CI must not skip
+            pytest.fail("TWA_PIN_REQUIRE_BROWSER is set but chromium/chromedriver are missing")
         pytest.skip(
             "headless browser test needs /usr/bin/chromium and /usr/bin/chromedriver "
             "(apt-get install chromium chromium-driver)"

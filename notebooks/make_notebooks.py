@@ -1,0 +1,192 @@
+"""Write the notebooks of twa_pin (outputs stripped). Run: python notebooks/make_notebooks.py
+
+The notebooks are committed without outputs; tests/test_notebooks.py executes every one.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nbformat
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+HERE = Path(__file__).resolve().parent
+
+
+def md(text):
+    return new_markdown_cell(text.strip())
+
+
+def code(text):
+    return new_code_cell(text.strip())
+
+
+QUICKSTART = [
+    md("""
+# twa_pin quickstart
+
+A Fanuc M-710iC/50 welds the saddle curve where two pipes meet (thesis §3.5). The torch may
+spin freely about its axis: the Twist Decomposition Approach (TWA) uses that spin to keep the
+joints inside their limits. This notebook solves the weld without and with TWA, compares the
+numbers, plots the joints and writes a browser replay.
+"""),
+    code("""
+import numpy as np
+import twa_pin
+from twa_pin.follow import follow_path
+from twa_pin.robot import catalogue, load_robot
+from twa_pin.scenarios import get_scenario
+from twa_pin import plots
+
+for name, text in catalogue().items():
+    print(f"{name:16s} {text[:70]}")
+"""),
+    md(
+        "The scenario gives the robot, the tool (flange → TCP, metres) and the tool path "
+        "in the robot base frame; a coarser sampling keeps this notebook quick."
+    ),
+    code("""
+sc = get_scenario("m710_saddle_weld", spacing=0.004)
+path = sc.full_path()
+robot = load_robot(sc.robot, tool=sc.tool)
+print(sc.description[:400], "...")
+print(len(path), "points,", round(path.duration), "s")
+"""),
+    code("""
+results = {m: follow_path(robot, path, sc.q0, method=m, w=sc.w) for m in ("rmrc", "twa")}
+for m, r in results.items():
+    met = r.metrics()
+    print(f"{m:5s} within limits: {met['within_limits']!s:5s}  joint-6 range: "
+          f"{met['joint_min'][5]:+.2f} .. {met['joint_max'][5]:+.2f} rad  "
+          f"max position error {met['max_position_error']:.1e} m")
+assert results["twa"].metrics()["within_limits"]
+"""),
+    code("""
+fig = plots.plot_joints(list(results.values()), labels=list(results))
+fig
+"""),
+    code("""
+from twa_pin.viz import export_html
+html = export_html(robot, results["twa"], "quickstart_replay.html", max_frames=120)
+print("open", html, "in a browser: play/pause and scrub the replay offline")
+"""),
+    md(
+        "Live replay in a notebook: `from twa_pin.viz import replay; viewer = "
+        "replay(robot, results['twa'])` starts meshcat on 127.0.0.1 and prints its URL; "
+        "`viewer.close()` stops it."
+    ),
+]
+
+CH3 = [
+    md("""
+# Chapter 3 — the Twist Decomposition Approach
+
+Twist projectors (eq. 3.6, Table 3.6) in `[v; ω]` order, and the three line-9 solvers of
+Algorithm 3.1 on the PUMA 500 pipe weld (§3.3): RMRC (eq. 2.24), the augmented / virtual-joint
+method (eqs 2.76–2.79) and TWA (eq. 3.8).
+"""),
+    code("""
+import numpy as np
+from twa_pin.projectors import TASKS, task_projector, twist_projector
+
+e = np.array([0.0, 0.6, 0.8])
+T = task_projector("spin_free", e)          # 3-D position + 2-D orientation: arc welding
+perp = np.eye(6) - T
+print("symmetric", np.allclose(T, T.T), " idempotent", np.allclose(T @ T, T),
+      " T T⊥ = 0", np.allclose(T @ perp, 0), " rank", np.linalg.matrix_rank(T))
+print(len({(t.rot_dim, t.trans_dim) for t in TASKS.values()}), "cases of Table 3.6")
+"""),
+    code("""
+from twa_pin.follow import follow_path
+from twa_pin.robot import load_robot
+from twa_pin.scenarios import get_scenario
+from twa_pin import plots
+
+sc = get_scenario("puma_circle")
+path = sc.full_path()
+robot = load_robot(sc.robot, tool=sc.tool)
+# eq. 3.17: the joint-limit term pulls toward θ0 of eq. 3.18 with W of eq. 3.10
+opts = dict(w=sc.w, q_ref=sc.q_ref)
+runs = {m: follow_path(robot, path, sc.q0, method=m, **opts) for m in ("rmrc", "augmented", "twa")}
+for m, r in runs.items():
+    met = r.metrics()
+    print(f"{m:10s} within limits {met['within_limits']!s:5s} max joint speed "
+          f"{np.degrees(met['max_joint_speed']):6.1f} deg/s")
+"""),
+    code("""
+plots.plot_joints(list(runs.values()), labels=list(runs))
+"""),
+    md(
+        "Table 3.2's measurement: a fixed number of iterations per segment (20), then the "
+        "mean position and orientation errors (eqs 3.19–3.23)."
+    ),
+    code("""
+for m in ("augmented", "twa"):
+    r = follow_path(robot, path, sc.q0, method=m, fixed_iterations=20, **opts)
+    print(f"{m:10s} mean e_p {r.pos_error.mean():.3e} m   mean e_o {r.orient_error.mean():.3e} rad")
+"""),
+]
+
+CH4 = [
+    md("""
+# Chapter 4 — joint limits and singularities
+
+ω_mom, ω_cond and ω_ps (eqs 4.4–4.6), the singularity term with the θ_Ts latch (eq. 4.9),
+and — beyond the thesis — the self-motion gradient of log ω_mom as the spin rate.
+"""),
+    code("""
+import numpy as np
+from twa_pin.follow import follow_path
+from twa_pin.kinematics import singularity_indices, tcp_kinematics
+from twa_pin.robot import load_robot
+from twa_pin.scenarios import get_scenario
+from twa_pin import plots
+
+sc = get_scenario("m710_tool60", spacing=0.004)
+path = sc.full_path()
+robot = load_robot(sc.robot, tool=sc.tool)
+idx = singularity_indices(tcp_kinematics(robot, robot.mid + 0.3)[1])
+print(f"at mid-range + 0.3 rad: ω_mom {idx.mom:.3f}, ω_cond {idx.cond:.1f}, ω_ps {idx.ps:.2f}")
+"""),
+    code("""
+cases = {
+    "joint limits only": dict(k=0.0),
+    "eq. 4.9 (θ_Ts pull)": dict(k=0.01),
+    "grad log ω_mom": dict(k=0.2, singularity_task="grad_log_mom"),
+}
+runs = {}
+for label, kw in cases.items():
+    r = follow_path(robot, path, sc.q0, method="twa", w=0.01, **kw)
+    runs[label] = r
+    met = r.metrics()
+    print(f"{label:22s} min ω_mom {met['min_omega_mom']:.3f}  "
+          f"max ω_cond {met['max_omega_cond']:6.1f}  within limits {met['within_limits']}")
+"""),
+    code("""
+plots.plot_indices(list(runs.values()), labels=list(runs))
+"""),
+    code("""
+plots.plot_sub_displacements(runs["eq. 4.9 (θ_Ts pull)"])
+"""),
+]
+
+
+def write(name: str, cells) -> Path:
+    nb = new_notebook(cells=cells)
+    for i, cell in enumerate(nb.cells):
+        cell["id"] = f"{Path(name).stem}-{i}"  # stable ids: regeneration does not churn git
+    nb.metadata["kernelspec"] = {
+        "name": "python3",
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    path = HERE / name
+    nbformat.write(nb, str(path))
+    return path
+
+
+NOTEBOOKS = {"quickstart.ipynb": QUICKSTART, "ch3_twa.ipynb": CH3, "ch4_singularities.ipynb": CH4}
+
+if __name__ == "__main__":
+    for name, cells in NOTEBOOKS.items():
+        print("wrote", write(name, cells))
