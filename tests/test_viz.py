@@ -8,10 +8,9 @@ when ``/usr/bin/chromium`` or ``/usr/bin/chromedriver`` is missing (Debian/Ubunt
 
 from __future__ import annotations
 
-import os
-
 import base64
 import io
+import os
 import re
 import shutil
 import time
