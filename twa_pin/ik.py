@@ -295,9 +295,9 @@ def analytic_ik_batch(robot: Robot, poses: ArrayLike) -> np.ndarray:
 
 
 def _mul_const(a: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """``a @ c`` for a stack ``a (..., r, k)`` and one matrix ``c (k, l)``, as one GEMM."""
-    shape = a.shape
-    return (np.ascontiguousarray(a).reshape(-1, shape[-1]) @ c).reshape(shape[:-1] + c.shape[1:])
+    """``a @ c`` for a stack ``a (..., r, k)`` and one matrix ``c (k, l)`` (numpy's stacked
+    matmul: much faster here than one reshaped GEMM with k ≤ 4)."""
+    return np.matmul(a, c)
 
 
 def _times_rz(r: np.ndarray, q: np.ndarray) -> np.ndarray:

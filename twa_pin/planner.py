@@ -276,7 +276,7 @@ def ladder_search(
     *,
     weights: ArrayLike | None = None,
     norm: str = "squared",
-    chunk: int = 64,
+    chunk: int = 16,
 ) -> LadderSolution:
     """Exact dynamic programming over a ladder graph, vectorised (see the module docstring).
 
@@ -339,10 +339,12 @@ def _backtrack(cost: np.ndarray, backs: list[np.ndarray]) -> np.ndarray:
 def _layer_step(prev_q, prev_cost, next_q, bound, w, norm, chunk):
     """Best predecessor of every rung of the next layer: ``(cost (K,), back (K,))``.
 
-    The next layer's rungs are visited in chunks of nearby postures (grid order, see
-    :func:`_grid_order`); for each chunk only the previous rungs inside the chunk's bounding
-    box grown by the step bounds can be reached, and only those enter the broadcast. The
-    pruning is exact: every other edge violates a bound.
+    The next layer's rungs are cut into chunks of nearby postures (grid order, see
+    :func:`_grid_order`); a chunk can only be reached from the previous rungs inside its
+    bounding box grown by the step bounds (tested on the most selective joints), and only
+    those enter the broadcast. The pruning is exact: every other edge violates a bound. All
+    chunks of a layer go through one ``(chunks, chunk, window)`` broadcast, the window padded
+    to the largest candidate set.
     """
     alive = np.flatnonzero(np.isfinite(prev_cost))
     prev_q, prev_cost = prev_q[alive], prev_cost[alive]
@@ -350,26 +352,52 @@ def _layer_step(prev_q, prev_cost, next_q, bound, w, norm, chunk):
     best = np.full(k_next, np.inf)
     back = np.full(k_next, -1, dtype=np.int64)
     finite_bound = np.isfinite(bound)
-    prune = bool(np.any(finite_bound))
-    order = _grid_order(next_q, bound) if prune else np.arange(k_next)
-    for start in range(0, k_next, chunk):
-        rows = order[start : start + chunk]
-        q_chunk = next_q[rows]
-        if prune:
-            lo = q_chunk.min(axis=0) - bound
-            hi = q_chunk.max(axis=0) + bound
-            cand = np.flatnonzero(np.all((prev_q >= lo) & (prev_q <= hi), axis=1))
-            if not cand.size:
-                continue
-        else:
-            cand = slice(None)
-        total = _edge_costs(q_chunk, prev_q[cand], prev_cost[cand], bound, finite_bound, w, norm)
-        arg = np.argmin(total, axis=1)
-        val = total[np.arange(len(rows)), arg]
-        ok = np.isfinite(val)
-        best[rows[ok]] = val[ok]
-        back[rows[ok]] = alive[np.arange(len(prev_q))[cand][arg[ok]]]
+    if not np.any(finite_bound):
+        for start in range(0, k_next, chunk):
+            rows = np.arange(start, min(start + chunk, k_next))
+            total = _edge_costs(next_q[rows][None], prev_q[None], prev_cost[None], bound, w, norm)
+            _keep_best(total[0], rows, np.arange(len(prev_q)), alive, best, back)
+        return best, back
+    order = _grid_order(next_q, bound)
+    n_chunks = -(-k_next // chunk)
+    rows = np.resize(order, n_chunks * chunk).reshape(n_chunks, chunk)  # repeats pad the tail
+    q_chunks = next_q[rows]  # (C, B, n)
+    sel = _selective_joints(prev_q, bound)
+    lo = q_chunks[:, :, sel].min(axis=1) - bound[sel]
+    hi = q_chunks[:, :, sel].max(axis=1) + bound[sel]
+    pq = prev_q[None, :, sel]
+    mask = np.all((pq >= lo[:, None, :]) & (pq <= hi[:, None, :]), axis=2)  # (C, K_prev)
+    counts = mask.sum(axis=1)
+    width = int(counts.max()) if counts.size else 0
+    if width == 0:
+        return best, back
+    cand = np.argsort(~mask, axis=1, kind="stable")[:, :width]  # candidates first
+    pad = np.arange(width)[None, :] >= counts[:, None]
+    c_win = np.where(pad, np.inf, prev_cost[cand])
+    total = _edge_costs(q_chunks, prev_q[cand], c_win, bound, w, norm)  # (C, B, W)
+    arg = np.argmin(total, axis=2)
+    val = np.take_along_axis(total, arg[..., None], axis=2)[..., 0]
+    ok = np.isfinite(val)
+    src = np.take_along_axis(cand, arg, axis=1)
+    best[rows[ok]] = val[ok]
+    back[rows[ok]] = alive[src[ok]]
     return best, back
+
+
+def _keep_best(total, rows, cand, alive, best, back):
+    arg = np.argmin(total, axis=1)
+    val = total[np.arange(len(rows)), arg]
+    ok = np.isfinite(val)
+    best[rows[ok]] = val[ok]
+    back[rows[ok]] = alive[cand[arg[ok]]]
+
+
+def _selective_joints(prev_q: np.ndarray, bound: np.ndarray, count: int = 3) -> np.ndarray:
+    """The ``count`` joints with the largest spread over step bound (finite bounds only)."""
+    spread = np.ptp(prev_q, axis=0) if len(prev_q) else np.zeros(len(bound))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(np.isfinite(bound), spread / np.maximum(bound, 1e-300), -1.0)
+    return np.argsort(-ratio, kind="stable")[:count]
 
 
 def _grid_order(q: np.ndarray, bound: np.ndarray) -> np.ndarray:
@@ -389,19 +417,20 @@ def _grid_order(q: np.ndarray, bound: np.ndarray) -> np.ndarray:
     return np.lexsort(keys)
 
 
-def _edge_costs(q_chunk, p_win, c_win, bound, finite_bound, w, norm) -> np.ndarray:
-    """``c_a + edge(a, b)`` for rungs ``b`` of the chunk × ``a`` of the window, ``(B, W)``.
+def _edge_costs(q_chunks, p_win, c_win, bound, w, norm) -> np.ndarray:
+    """``c_a + edge(a, b)`` for chunks ``(C, B, n)`` of rungs ``b`` and windows ``(C, W, n)``
+    of rungs ``a`` with costs ``c_win (C, W)``: shape ``(C, B, W)``.
 
     Infeasible edges (a joint step above its bound) are ``inf``.
     """
-    shape = (len(q_chunk), len(p_win))
+    shape = (q_chunks.shape[0], q_chunks.shape[1], p_win.shape[1])
     edge = np.zeros(shape)
     bad = np.zeros(shape, dtype=bool)
     d = np.empty(shape)
-    for i in range(q_chunk.shape[1]):
-        np.subtract(q_chunk[:, i, None], p_win[None, :, i], out=d)
+    for i in range(q_chunks.shape[2]):
+        np.subtract(q_chunks[:, :, i, None], p_win[:, None, :, i], out=d)
         np.abs(d, out=d)
-        if finite_bound[i]:
+        if np.isfinite(bound[i]):
             bad |= d > bound[i]
         if norm == "squared":
             d *= d
@@ -410,7 +439,7 @@ def _edge_costs(q_chunk, p_win, c_win, bound, finite_bound, w, norm) -> np.ndarr
         else:
             d *= w[i]
             np.maximum(edge, d, out=edge)
-    edge += c_win[None, :]
+    edge += c_win[:, None, :]
     edge[bad] = np.inf
     return edge
 
@@ -541,7 +570,7 @@ def plan_global(
     norm: str = "squared",
     singularity_weight: float = 1e-4,
     singularity_index: str = "ps",
-    chunk: int = 64,
+    chunk: int = 16,
 ) -> GlobalPlan:
     """Globally optimal joint trajectory over the sampled spin ψ (module docstring).
 
