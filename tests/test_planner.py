@@ -183,3 +183,15 @@ def test_tight_speed_limit_is_reported(m710):
     path = tilted_circle(n=6, period=0.05)
     with pytest.raises(UnreachablePoint):
         plan_global(m710, path, psi_step=math.radians(30), v_max=1e-3)
+
+
+def test_planner_numeric_ik_on_ur5():
+    robot = load_robot("ur5", tool=[0, 0, 0.1, 0, 0, 0])
+    s = np.linspace(0.0, 0.3, 3)
+    p = np.stack([0.4 + 0.0 * s, 0.1 * np.cos(s), 0.3 + 0.0 * s], axis=1)
+    e = np.tile([0.0, 0.0, -1.0], (3, 1))
+    path = ToolPath(np.linspace(0.0, 1.0, 3), p, e)
+    plan = plan_global(robot, path, psi_step=math.radians(90), v_max=np.inf)
+    assert plan.result.pos_error.max() < 1e-9
+    assert plan.result.tilt_error.max() < 1e-9
+    assert plan.result.within_limits()

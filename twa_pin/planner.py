@@ -17,9 +17,13 @@ with ω = ω_ps (eq. 4.6) or ω_cond (eq. 4.5) of the TCP Jacobian, subject to t
 limits ``|Δq_i| ≤ v_max_i · Δt_k``. The first rung is free (the planner picks its own start
 posture, SPEC §5). :func:`ladder_search` finds the optimum exactly by dynamic programming,
 keeping only node arrays and one back-pointer per node (memory ``O(points × rungs)``), and
-doing the layer-to-layer minimum by numpy broadcasting in chunks, restricted to a window of
-the previous layer sorted along its most selective joint (exact: rungs outside the window
-violate a speed limit). :func:`ladder_search_reference` is the plain per-edge version.
+doing the layer-to-layer minimum by numpy broadcasting over chunks of nearby rungs, each
+against the previous rungs inside its bounding box grown by the step bounds (exact: the
+others violate a speed limit). :func:`ladder_search_reference` is the plain per-edge version.
+
+Arms without a closed form (UR5, Panda, any URDF) get their rungs from :func:`numeric_ik`,
+seeded by the previous point's solutions of the same ψ sample: correct but much slower, and
+it finds the branches its seeds lead to, not necessarily all.
 """
 
 from __future__ import annotations
