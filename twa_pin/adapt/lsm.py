@@ -16,7 +16,7 @@ point the search is refined with the step **cut by 60 %** (× 0.4), while the st
 ``min_step_fraction`` of the initial one (L2098: "until the step length is shorter than a
 preset tolerance"). The search stops when the improvement of a whole direction is below ``tol``
 three times in a row (Algorithm 4.1, step 7, L2039–L2042), or after ``max_evals``
-evaluations. Weights stay ``>= lower`` (points outside are not evaluated).
+evaluations. Weights stay ``>= lower`` (a step that would cross it stops on it).
 
 :func:`line_search_2d` is generic over an objective ``f(x) -> value`` where ``value`` is a
 float (lower is better) or any object with ``a < b`` meaning "a is better" and
@@ -198,8 +198,8 @@ def line_search_2d(
         for sign in (1.0, -1.0):
             cur_x, cur_f, moved = x, fx, False
             for _ in range(s.max_steps):
-                y = cur_x + sign * step * d
-                if np.any(y < s.lower - 1e-15):
+                y = np.maximum(cur_x + sign * step * d, s.lower)  # clipped onto the domain
+                if np.allclose(y, cur_x, rtol=0.0, atol=1e-15):
                     break
                 fy = ev(y)
                 if fy < cur_f:

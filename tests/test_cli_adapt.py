@@ -1,0 +1,61 @@
+"""``twa-pin adapt``: files written in both modes, exit codes for bad input and Ctrl-C."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+from twa_pin.cli import EXIT_INTERRUPTED, main
+
+SHORT = ["--scenario", "m16_tilted_tool", "--stride", "20", "--turns", "1", "--no-progress"]
+
+
+def test_self_mode_writes_weights_trials_and_plots(tmp_path):
+    out = tmp_path / "self"
+    assert main(["adapt", *SHORT, "--max-evals", "6", "--out", str(out)]) == 0
+    weights = json.loads((out / "weights.json").read_text())
+    assert weights["mode"] == "self" and len(weights["w"]) == 6
+    assert weights["iws"]["case"] == "neither"
+    rows = list(csv.DictReader((out / "trials.csv").open()))
+    assert rows[0]["stage"] == "initial" and len(rows) == weights["trials"]
+    for name in ("joints.csv", "metrics.json", "joints.png", "indices.png"):
+        assert (out / name).is_file()
+    assert json.loads((out / "metrics.json").read_text())["adaptation"]["mode"] == "self"
+
+
+def test_dynamic_mode_writes_the_profile(tmp_path):
+    out = tmp_path / "dyn"
+    args = ["adapt", "--mode", "dynamic", "--scenario", "m710_tool60", "--stride", "20"]
+    assert main([*args, "--turns", "1", "--max-rounds", "2", "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "weights_profile.csv").open()))
+    joints = list(csv.DictReader((out / "joints.csv").open()))
+    assert len(rows) == len(joints) and "c_sing" in rows[0]
+    assert json.loads((out / "rounds.json").read_text())["rounds"]
+
+
+def test_bad_input_exits_2(tmp_path, capsys):
+    assert main(["adapt", *SHORT, "--method", "rmrc", "--out", str(tmp_path / "x")]) == 2
+    assert "twa" in capsys.readouterr().err
+    assert main(["adapt", *SHORT, "--joints", "9", "--out", str(tmp_path / "y")]) == 2
+
+
+def test_interrupt_writes_best_so_far_and_exits_130(tmp_path, monkeypatch, capsys):
+    from twa_pin.adapt.task import AdaptTask
+
+    real = AdaptTask.run
+    calls = {"n": 0}
+
+    def run(self, w, k, **kw):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return real(self, w, k, **kw)
+
+    monkeypatch.setattr(AdaptTask, "run", run)
+    out = tmp_path / "int"
+    assert main(["adapt", *SHORT, "--out", str(out)]) == EXIT_INTERRUPTED
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "interrupted" in err[0]
+    weights = json.loads((out / "weights.json").read_text())
+    assert weights["interrupted"] and weights["trials"] == 3
+    assert (out / "joints.csv").is_file() and (out / "trials.csv").is_file()
