@@ -115,6 +115,8 @@ def _solve_inputs(args):
         overrides["w"] = _floats(args.w, "--w", robot.n)
     elif scenario is not None and scenario.w is not None:
         overrides["w"] = scenario.w
+    if scenario is not None and getattr(scenario, "q_ref", None) is not None:
+        overrides["q_ref"] = scenario.q_ref
     if args.k is not None:
         overrides["k"] = _floats(args.k, "--k", robot.n)
     if args.max_iter is not None:
@@ -129,6 +131,21 @@ def _solve_inputs(args):
     elif scenario is not None and scenario.q0 is not None:
         q0 = scenario.q0
     return robot, path, q0, overrides
+
+
+def _write_run_record(out, robot, args, path) -> list[Path]:
+    """``run.json`` and ``path.csv``: what ``twa-pin replay DIR`` needs to rebuild the run."""
+    from .output import atomic_write_text, write_json
+    from .pathio import write_path_csv
+
+    record = {"robot": args.robot or robot.name, "tool": robot.tool.tolist()}
+    record.update({"flange": args.flange, "method": args.method})
+    files = [write_json(Path(out) / "run.json", record)]
+    tmp = Path(out) / ".path.csv.tmp"
+    write_path_csv(tmp, path)
+    files.append(atomic_write_text(Path(out) / "path.csv", tmp.read_text(encoding="utf-8")))
+    tmp.unlink()
+    return files
 
 
 def _write_outputs(out, robot, result, html: bool, extra=None, speed_limit=None) -> list[Path]:
@@ -159,6 +176,7 @@ def cmd_solve(args) -> int:
         if np.any(speed_limit <= 0):
             raise InputError(f"--speed-limit: {args.speed_limit!r} must be positive [rad/s]")
     out = prepare_out_dir(args.out, args.force)
+    _write_run_record(out, robot, args, path)
     try:
         result = follow_path(robot, path, q0, **overrides)
     except UnreachablePoint as exc:
