@@ -209,7 +209,9 @@ def check_urdf_bytes(raw: bytes, source_name: str = "<string>") -> str:
         line = exc.position[0] if exc.position else None
         raise URDFError(source_name, line, f"XML does not parse: {exc.msg}") from None
     if root.tag != "robot":
-        raise URDFError(source_name, 1, f"root element is <{root.tag}>, expected <robot>")
+        m = re.search(r"<(?![?!])", text)
+        line = text[: m.start()].count("\n") + 1 if m else 1
+        raise URDFError(source_name, line, f"root element is <{root.tag}>, expected <robot>")
     check_urdf_structure(text, source_name)
     return text
 
