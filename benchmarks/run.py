@@ -1,0 +1,519 @@
+"""Performance figures of twa_pin, measured in one process and one run (issue "Performance").
+
+Run: ``python benchmarks/run.py`` (a few minutes; ``--quick`` for a smoke run). Writes
+``benchmarks/results.json`` and ``benchmarks/RESULTS.md`` and prints every target as a ratio
+measured in the same run:
+
+* cost of one iteration (line 9 + its Pinocchio pass) of ``twa``, ``rmrc`` and ``augmented``,
+  for each kernel (``reference``, the fused ``fast`` kernel with its numpy and, if installed,
+  numba backend), against the **Pinocchio floor**: ``computeJointJacobians`` +
+  ``updateFramePlacement`` + ``getFrameJacobian`` through the python API on the same robot;
+* pink's ``solve_ik`` per step on the same robot and task (FrameTask with the spin about the
+  tool axis free, a small PostureTask toward mid-range; skipped with a note if pink is not
+  installed: ``pip install twa_pin[bench]``);
+* whole-path times of every thesis scenario (``twa``), and ``rmrc``/``augmented`` on the
+  saddle weld;
+* growth with path length (the saddle weld resampled to 500 … 16 000 points, one turn);
+* peak Python-heap memory (tracemalloc) and memory per path point;
+* the global planner's rows if :mod:`twa_pin.planner` exposes a ``benchmark()`` function.
+
+Iteration cost is the *marginal* cost: ``solve_point`` on sampled path points with
+``fixed_iterations=20``, total time / iterations (each point also pays one SVD and its record,
+1/20 of it per iteration). Times are the best of ``--repeat`` runs (the machine is shared and
+noisy: the minimum is the least disturbed). Nothing here is asserted: the figures are printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import math
+import os
+import platform
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+
+from twa_pin import fast  # noqa: E402
+from twa_pin.follow import Settings, _Follower, follow_path  # noqa: E402
+from twa_pin.robot import load_robot  # noqa: E402
+from twa_pin.scenarios import SCENARIOS, get_scenario  # noqa: E402
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+TARGETS = {
+    "twa_vs_floor": 6.0,  # twa iteration ≤ 6× the Pinocchio floor
+    "pink_vs_twa": 10.0,  # twa ≥ 10× faster than pink's solve_ik per step
+    "saddle_weld_s": 0.2,  # whole saddle weld (2 turns, 1 mm) ≤ 0.2 s
+    "scaling_16000_vs_2000": 8.8,  # 16 000 points ≤ 8.8× the time of 2 000
+}
+
+
+# --------------------------------------------------------------------------- machine
+
+
+def machine() -> dict:
+    """CPU model, cores and versions."""
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    info = {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pinocchio": pin.__version__,
+        "platform": platform.platform(),
+    }
+    try:
+        import numba
+
+        info["numba"] = numba.__version__
+    except ImportError:
+        info["numba"] = None
+    try:
+        import pink
+
+        info["pink"] = getattr(pink, "__version__", "?")
+    except ImportError:
+        info["pink"] = None
+    try:
+        info["load_average"] = list(os.getloadavg())
+    except OSError:
+        pass
+    return info
+
+
+def best_of(fn, repeat: int) -> float:
+    """Smallest wall time [s] of ``repeat`` calls of ``fn`` (garbage collector off)."""
+    best = math.inf
+    for _ in range(repeat):
+        gc.disable()
+        try:
+            t0 = time.perf_counter()
+            fn()
+            best = min(best, time.perf_counter() - t0)
+        finally:
+            gc.enable()
+    return best
+
+
+# --------------------------------------------------------------------------- per iteration
+
+
+def floor_us(robot, qs: np.ndarray, repeat: int) -> dict:
+    """Pinocchio floor [µs]: the minimal FK + Jacobian through the python API."""
+    m, d, f = robot.model, robot.data, robot.tcp_frame
+
+    def three():
+        for q in qs:
+            pin.computeJointJacobians(m, d, q)
+            pin.updateFramePlacement(m, d, f)
+            pin.getFrameJacobian(m, d, f, LWA)
+
+    def one():
+        for q in qs:
+            pin.computeFrameJacobian(m, d, q, f, LWA)
+
+    n = len(qs)
+    return {
+        "floor_us": best_of(three, repeat) / n * 1e6,
+        "computeFrameJacobian_us": best_of(one, repeat) / n * 1e6,
+    }
+
+
+def iteration_us(robot, sc, q_ref, method, kernel, backend, repeat, points, iters=20) -> float:
+    """Marginal cost of one iteration [µs]: ``solve_point`` with ``fixed_iterations``."""
+    path = sc.full_path()
+    s = Settings(method=method, w=sc.w, fixed_iterations=iters, kernel=kernel).check()
+    idx = np.linspace(0, len(path) - 1, points).astype(int)
+    w = np.asarray(sc.w, dtype=float)
+    k = np.zeros(robot.n)
+    env = os.environ.get("TWA_PIN_NUMBA")
+    os.environ["TWA_PIN_NUMBA"] = "1" if backend == "numba" else "0"
+    try:
+        follower = _Follower(robot, path, s)
+        if follower.fast is not None and backend is not None:
+            assert follower.fast.backend == backend, (follower.fast.backend, backend)
+    finally:
+        if env is None:
+            os.environ.pop("TWA_PIN_NUMBA", None)
+        else:
+            os.environ["TWA_PIN_NUMBA"] = env
+    starts = [q_ref[i].copy() for i in idx]
+    # one warm-up point (numba compiles / loads its cache here)
+    follower.solve_point(int(idx[0]), starts[0], w, k)
+
+    def run():
+        for i, q in zip(idx, starts, strict=True):
+            follower.solve_point(int(i), q, w, k)
+
+    return best_of(run, repeat) / (len(idx) * iters) * 1e6
+
+
+def pink_step_us(robot, sc, q_ref, repeat: int, points: int) -> dict | None:
+    """pink's ``solve_ik`` per step [µs] on the same robot and task, or ``None``."""
+    try:
+        import pink
+        import qpsolvers
+        from pink.tasks import FrameTask, PostureTask
+    except ImportError as exc:
+        print(f"  pink skipped: {exc} (pip install 'twa_pin[bench]')")
+        return None
+    solver = "daqp" if "daqp" in qpsolvers.available_solvers else qpsolvers.available_solvers[0]
+    path = sc.full_path()
+    rots = path.rotations()
+    idx = np.linspace(0, len(path) - 1, points).astype(int)
+    # the 5-DOF task: position and the tilt of the tool z axis; the spin (local z) is free
+    frame_task = FrameTask("tcp", position_cost=1.0, orientation_cost=[1.0, 1.0, 0.0])
+    posture = PostureTask(cost=1e-3)
+    posture.set_target(robot.mid)
+    tasks = [frame_task, posture]
+    targets = [pin.SE3(rots[i], path.p[i]) for i in idx]
+    dt = 1.0
+    model, data = robot.model, robot.model.createData()
+
+    def step(q, target, use=tasks):
+        conf = pink.Configuration(model, data, q, copy_data=False)
+        frame_task.set_target(target)
+        v = solve_ik(conf, use, dt, solver=solver)
+        return conf.integrate(v, dt)
+
+    from pink import solve_ik
+
+    for q, tgt in zip(q_ref[idx[:5]], targets[:5], strict=False):
+        step(q.copy(), tgt)  # warm-up
+
+    def run():
+        for i, tgt in zip(idx, targets, strict=True):
+            step(q_ref[i].copy(), tgt)
+
+    per = best_of(run, repeat) / len(idx) * 1e6
+    # pink steps per path point (frame task alone) to reach 1e-6 m from the previous point
+    steps, reached = [], 0
+    for j in range(1, min(len(idx), 60)):
+        q = q_ref[idx[j] - 1].copy()
+        tgt = pin.SE3(rots[idx[j]], path.p[idx[j]])
+        n = 50
+        for n_step in range(1, 51):
+            q = step(q, tgt, [frame_task])
+            pin.forwardKinematics(model, data, q)
+            pose = pin.updateFramePlacement(model, data, robot.tcp_frame)
+            ep = np.linalg.norm(pose.translation - tgt.translation)
+            tilt = math.acos(min(1.0, float(pose.rotation[:, 2] @ tgt.rotation[:, 2])))
+            if ep <= 1e-6 and tilt <= 1e-5:
+                reached += 1
+                n = n_step
+                break
+        steps.append(n)
+    return {
+        "pink_step_us": per,
+        "solver": solver,
+        "pink_steps_per_point_median": float(np.median(steps)),
+        "pink_points_reached": f"{reached}/{len(steps)}",
+    }
+
+
+# --------------------------------------------------------------------------- whole paths
+
+
+def whole_path(robot, path, sc, method, repeat, q0=None, **kw) -> dict:
+    """Best time [s] of ``follow_path`` (initial posture included when ``q0`` is None)."""
+    res = {}
+
+    def run():
+        res["r"] = follow_path(robot, path, sc.q0 if q0 is None else q0, method=method,
+                               w=sc.w, **kw)  # fmt: skip
+
+    t = best_of(run, repeat)
+    r = res["r"]
+    return {
+        "points": len(path),
+        "iterations": int(r.iterations.sum()),
+        "time_s": t,
+        "loop_s": float(r.wall_time),
+        "us_per_point": t / len(path) * 1e6,
+        "us_per_iteration": t / int(r.iterations.sum()) * 1e6,
+        "max_pos_error_m": float(r.pos_error.max()),
+        "max_tilt_rad": float(r.tilt_error.max()),
+    }
+
+
+def peak_memory(robot, path, sc, q0) -> dict:
+    """Peak traced Python-heap memory [bytes] of one run (tracemalloc; slows the run)."""
+    gc.collect()
+    tracemalloc.start()
+    tracemalloc.reset_peak()
+    base = tracemalloc.get_traced_memory()[0]
+    r = follow_path(robot, path, q0, method="twa", w=sc.w)
+    peak = tracemalloc.get_traced_memory()[1] - base
+    tracemalloc.stop()
+    result_bytes = sum(
+        v.nbytes for v in vars(r).values() if isinstance(v, np.ndarray)
+    )  # the arrays kept in the Result
+    return {
+        "points": len(path),
+        "peak_bytes": int(peak),
+        "bytes_per_point": peak / len(path),
+        "result_array_bytes_per_point": result_bytes / len(path),
+    }
+
+
+# --------------------------------------------------------------------------- main
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=5, help="runs per figure (best kept) [5]")
+    ap.add_argument("--quick", action="store_true", help="smoke run: fewer points and repeats")
+    ap.add_argument("--out", default=str(HERE), help="folder of results.json / RESULTS.md")
+    args = ap.parse_args(argv)
+    repeat = 2 if args.quick else args.repeat
+    points = 40 if args.quick else 200
+    sizes = [500, 1000, 2000, 4000] if args.quick else [500, 1000, 2000, 4000, 8000, 16000]
+    out: dict = {"machine": machine(), "targets": TARGETS, "notes": []}
+    m = out["machine"]
+    print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}, "
+          f"pinocchio {m['pinocchio']}, numba {m['numba']}, pink {m['pink']}")  # fmt: skip
+
+    sc = get_scenario("m710_saddle_weld")
+    robot = load_robot(sc.robot, tool=sc.tool)
+    path = sc.full_path()
+    t0 = time.perf_counter()
+    ref = follow_path(robot, path, sc.q0, method="twa", w=sc.w, kernel="reference")
+    print(f"saddle weld: {len(path)} points, reference twa run {time.perf_counter() - t0:.2f} s")
+    q_start = ref.q[0]
+    q_ref = np.vstack([q_start, ref.q[:-1]])  # start posture of each point
+
+    # ---- per iteration
+    print("\n== cost per iteration [µs] (fixed 20 iterations per point) ==")
+    fl = floor_us(robot, q_ref[:: max(1, len(q_ref) // points)], repeat * 4)
+    out["floor"] = fl
+    print("  Pinocchio floor (computeJointJacobians + updateFramePlacement + getFrameJacobian): "
+          f"{fl['floor_us']:.2f} µs; computeFrameJacobian alone "
+          f"{fl['computeFrameJacobian_us']:.2f}")  # fmt: skip
+    backends = ["numpy"] + (["numba"] if fast.numba_available() else [])
+    if "numba" not in backends:
+        out["notes"].append("numba not installed: the numba backend is not measured")
+    per: dict = {}
+    for method in ("twa", "rmrc", "augmented"):
+        per[method] = {}
+        per[method]["reference"] = iteration_us(
+            robot, sc, q_ref, method, "reference", None, repeat, points
+        )
+        for b in backends if method == "twa" else ["numpy"]:
+            per[method][f"fast-{b}"] = iteration_us(robot, sc, q_ref, method, "fast", b, repeat,
+                                                   points)  # fmt: skip
+        row = ", ".join(f"{k} {v:.2f}" for k, v in per[method].items())
+        print(f"  {method:10s} {row}")
+    out["per_iteration_us"] = per
+    best_twa_key = min(per["twa"], key=per["twa"].get)
+    best_twa = per["twa"][best_twa_key]
+    default_twa = per["twa"]["fast-numpy"]
+
+    # ---- pink
+    print("\n== pink solve_ik per step ==")
+    pk = pink_step_us(robot, sc, q_ref, repeat, min(points, 100))
+    out["pink"] = pk
+    if pk is None:
+        out["notes"].append("pink not installed: its rows are left out")
+    else:
+        print(f"  pink ({pk['solver']}): {pk['pink_step_us']:.1f} µs per step; "
+              f"{pk['pink_steps_per_point_median']:.0f} steps per path point to reach 1e-6 m "
+              f"({pk['pink_points_reached']} points reached in 50 steps)")  # fmt: skip
+
+    # ---- whole paths
+    print("\n== whole paths (follow_path, initial posture included when q0 is not given) ==")
+    wp: dict = {}
+    for name in SCENARIOS:
+        s2 = get_scenario(name)
+        r2 = load_robot(s2.robot, tool=s2.tool)  # (timing only: the catalogue limits)
+        p2 = s2.full_path()
+        for kern in ("auto", "reference"):
+            try:
+                row = whole_path(r2, p2, s2, "twa", max(1, repeat // 2), kernel=kern, k=s2.k)
+            except Exception as exc:  # a scenario that fails is reported, not fatal
+                row = {"error": f"{type(exc).__name__}: {exc}"}
+            wp[f"{name}/twa/{kern}"] = row
+            print(f"  {name:22s} twa {kern:9s} " + (
+                f"{row['points']:6d} pts {row['time_s']:.3f} s ({row['us_per_point']:.0f} µs/pt)"
+                if "error" not in row else row["error"]))  # fmt: skip
+    for method in ("twa", "rmrc", "augmented"):
+        for kern in ("auto", "reference"):
+            row = whole_path(robot, path, sc, method, repeat, kernel=kern)
+            wp[f"m710_saddle_weld(k=0)/{method}/{kern}"] = row
+            print(f"  saddle weld k=0 {method:9s} {kern:9s} {row['points']} pts "
+                  f"{row['time_s']:.3f} s (loop {row['loop_s']:.3f} s, "
+                  f"{row['us_per_iteration']:.1f} µs/iteration)")  # fmt: skip
+    out["whole_path"] = wp
+    saddle = wp["m710_saddle_weld(k=0)/twa/auto"]["time_s"]
+
+    # ---- scaling and memory
+    print("\n== growth with path length (saddle weld, one turn, twa, k=0) ==")
+    sc_rows = []
+    for n in sizes:
+        s3 = get_scenario("m710_saddle_weld", samples=n, turns=1)
+        p3 = s3.path
+        q3 = ref.q[0]
+        row = whole_path(robot, p3, s3, "twa", max(1, repeat // 2), q0=q3)
+        row.update(peak_memory(robot, p3, s3, q3))
+        sc_rows.append(row)
+        print(f"  {row['points']:6d} points: {row['time_s']:.3f} s, "
+              f"{row['us_per_point']:.1f} µs/pt, peak {row['peak_bytes'] / 1e6:.2f} MB = "
+              f"{row['bytes_per_point']:.0f} B/point")  # fmt: skip
+    out["scaling"] = sc_rows
+    by_n = {r["points"] - 0: r for r in sc_rows}
+    n_small = min(by_n, key=lambda n: abs(n - 2000))
+    n_big = max(by_n)
+    scaling = by_n[n_big]["time_s"] / by_n[n_small]["time_s"]
+    mem_ratio = by_n[n_big]["bytes_per_point"] / by_n[n_small]["bytes_per_point"]
+
+    # ---- planner
+    try:
+        from twa_pin import planner
+    except ImportError:
+        planner = None
+    bench = getattr(planner, "benchmark", None) if planner is not None else None
+    if callable(bench):
+        out["planner"] = bench()
+        print(f"\n== planner ==\n  {out['planner']}")
+    else:
+        note = ("planner rows left out: twa_pin/planner.py "
+                + ("has no benchmark() function (see benchmarks/bench_planner.py)"
+                   if planner is not None else "does not exist"))  # fmt: skip
+        out["notes"].append(note)
+        print(f"\n{note}")
+
+    # ---- targets
+    ratios = {
+        "twa_vs_floor": default_twa / fl["floor_us"],
+        "twa_best_vs_floor": best_twa / fl["floor_us"],
+        "pink_vs_twa": (pk["pink_step_us"] / default_twa) if pk else None,
+        "pink_vs_twa_best": (pk["pink_step_us"] / best_twa) if pk else None,
+        "saddle_weld_s": saddle,
+        "scaling": scaling,
+        "scaling_points": [n_small, n_big],
+        "memory_per_point_ratio": mem_ratio,
+    }
+    out["ratios"] = ratios
+    print("\n== targets (ratios measured in this run) ==")
+    lines = target_lines(ratios, best_twa_key)
+    for line in lines:
+        print("  " + line)
+    (Path(args.out) / "results.json").write_text(json.dumps(out, indent=2, default=float) + "\n")
+    (Path(args.out) / "RESULTS.md").write_text(markdown(out, lines))
+    print(f"\nwrote {Path(args.out) / 'results.json'} and {Path(args.out) / 'RESULTS.md'}")
+    return 0
+
+
+def _ok(flag: bool) -> str:
+    return "met" if flag else "MISSED"
+
+
+def target_lines(r: dict, best_key: str) -> list[str]:
+    """One line per target: value, bound, met / MISSED."""
+    out = [
+        f"twa iteration / Pinocchio floor = {r['twa_vs_floor']:.2f} (target ≤ "
+        f"{TARGETS['twa_vs_floor']:.0f}; default fast-numpy kernel): "
+        f"{_ok(r['twa_vs_floor'] <= TARGETS['twa_vs_floor'])}",
+        f"best twa kernel ({best_key}) / floor = {r['twa_best_vs_floor']:.2f}: "
+        f"{_ok(r['twa_best_vs_floor'] <= TARGETS['twa_vs_floor'])}",
+    ]
+    if r["pink_vs_twa"] is not None:
+        out.append(
+            f"pink solve_ik step / twa iteration = {r['pink_vs_twa']:.1f} (target ≥ "
+            f"{TARGETS['pink_vs_twa']:.0f}; best kernel {r['pink_vs_twa_best']:.1f}): "
+            f"{_ok(r['pink_vs_twa'] >= TARGETS['pink_vs_twa'])}"
+        )
+    else:
+        out.append("pink solve_ik: not measured (pink not installed)")
+    out += [
+        f"saddle weld (2 turns, 1 mm), twa: {r['saddle_weld_s']:.3f} s (target ≤ "
+        f"{TARGETS['saddle_weld_s']} s): {_ok(r['saddle_weld_s'] <= TARGETS['saddle_weld_s'])}",
+        f"time({r['scaling_points'][1]} points) / time({r['scaling_points'][0]} points) = "
+        f"{r['scaling']:.2f} (target ≤ {TARGETS['scaling_16000_vs_2000']}): "
+        f"{_ok(r['scaling'] <= TARGETS['scaling_16000_vs_2000'])}",
+        f"memory per point, {r['scaling_points'][1]} vs {r['scaling_points'][0]} points = "
+        f"{r['memory_per_point_ratio']:.2f}× (bounded: ≤ 1.5×): "
+        f"{_ok(r['memory_per_point_ratio'] <= 1.5)}",
+    ]
+    return out
+
+
+def markdown(out: dict, lines: list[str]) -> str:
+    """RESULTS.md: machine, tables, targets."""
+    m = out["machine"]
+    md = [
+        "# twa_pin benchmarks",
+        "",
+        "Written by `python benchmarks/run.py` (one process, one run; best of repeats).",
+        "",
+        "| machine | |",
+        "|---|---|",
+        f"| CPU | {m['cpu']} |",
+        f"| cores | {m['cores']} |",
+        f"| Python | {m['python']} |",
+        f"| numpy | {m['numpy']} |",
+        f"| pinocchio | {m['pinocchio']} |",
+        f"| numba | {m['numba'] or 'not installed'} |",
+        f"| pink | {m['pink'] or 'not installed'} |",
+        f"| load average at start | {m.get('load_average', 'n/a')} |",
+        "",
+        "## Targets",
+        "",
+        *[f"- {line}" for line in lines],
+        "",
+        "## Cost per iteration [µs] (saddle weld, M-710iC/50, 20 fixed iterations per point)",
+        "",
+        f"Pinocchio floor: **{out['floor']['floor_us']:.2f} µs** "
+        f"(`computeFrameJacobian` alone {out['floor']['computeFrameJacobian_us']:.2f} µs).",
+        "",
+        "| method | kernel | µs / iteration | × floor |",
+        "|---|---|---|---|",
+    ]
+    fl = out["floor"]["floor_us"]
+    for method, row in out["per_iteration_us"].items():
+        for kern, v in row.items():
+            md.append(f"| {method} | {kern} | {v:.2f} | {v / fl:.1f} |")
+    if out.get("pink"):
+        pk = out["pink"]
+        md += [
+            "",
+            f"pink `solve_ik` ({pk['solver']}): **{pk['pink_step_us']:.1f} µs per step** "
+            f"({pk['pink_step_us'] / fl:.1f} × floor); it needs a median of "
+            f"{pk['pink_steps_per_point_median']:.0f} steps per path point to reach 1e-6 m "
+            f"({pk['pink_points_reached']} points reached within 50 steps).",
+        ]
+    md += ["", "## Whole paths", "", "| run | points | iterations | time [s] | µs/point |",
+           "|---|---|---|---|---|"]  # fmt: skip
+    for key, row in out["whole_path"].items():
+        if "error" in row:
+            md.append(f"| {key} | | | {row['error']} | |")
+        else:
+            md.append(f"| {key} | {row['points']} | {row['iterations']} | {row['time_s']:.3f} | "
+                      f"{row['us_per_point']:.1f} |")  # fmt: skip
+    md += ["", "## Growth with path length and memory (saddle weld, one turn, twa)", "",
+           "| points | time [s] | µs/point | peak traced memory [MB] | bytes/point |",
+           "|---|---|---|---|---|"]  # fmt: skip
+    for row in out["scaling"]:
+        md.append(f"| {row['points']} | {row['time_s']:.3f} | {row['us_per_point']:.1f} | "
+                  f"{row['peak_bytes'] / 1e6:.2f} | {row['bytes_per_point']:.0f} |")  # fmt: skip
+    if out["notes"]:
+        md += ["", "## Notes", "", *[f"- {n}" for n in out["notes"]]]
+    return "\n".join(md) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
