@@ -84,6 +84,9 @@ class Settings:
         fail_pos: residual position error that makes a point unreachable [m].
         fail_tilt: residual tilt that makes a point unreachable [rad].
         damping: damped pseudo-inverse settings near singularities.
+        kernel: ``"auto"`` (the fused kernel of :mod:`twa_pin.fast` where it applies, else the
+            reference loop), ``"fast"`` (the fused kernel, :class:`InputError` where it does
+            not apply) or ``"reference"`` (this module's loop, always).
     """
 
     method: str = "twa"
@@ -100,11 +103,15 @@ class Settings:
     fail_pos: float = 1e-3
     fail_tilt: float = 1e-2
     damping: Damping = field(default_factory=Damping)
+    kernel: str = "auto"
 
     def check(self) -> Settings:
         """Validate; raises :class:`InputError` naming the bad setting."""
         check_method(self.method)
         get_task(self.task)
+        from .fast import check_kernel
+
+        check_kernel(self.kernel)
         if self.singularity_task not in SINGULARITY_TASKS:
             raise InputError(
                 f"unknown singularity_task {self.singularity_task!r}; "
@@ -203,6 +210,12 @@ class _Follower:
         self.latch = SingularityLatch(s.omega_o)
         self.theta_v = 0.0  # virtual joint angle about the tool axis [rad]
         self.mid = robot.mid
+        # Performance: the fused per-point kernel of twa_pin.fast (same maths, same results to
+        # rounding, tests/test_fast.py) replaces solve_point where it applies; the loop below
+        # stays the reference (Settings(kernel="reference")).
+        from .fast import make_kernel
+
+        self.fast = make_kernel(self)
 
     def desired_rotation(self, i: int) -> np.ndarray | None:
         """Full desired frame of point ``i`` for the full-pose methods, else ``None``.
@@ -251,6 +264,8 @@ class _Follower:
 
     def solve_point(self, i: int, q: np.ndarray, w: np.ndarray, k: np.ndarray) -> _PointRecord:
         """Iterate Algorithm 3.1 on point ``i`` from ``q``; returns the record of the point."""
+        if self.fast is not None:
+            return self.fast.solve_point(i, q, w, k)
         s, robot = self.s, self.robot
         p_d, e_d = self.path.p[i], self.path.e[i]
         parts_sum = np.zeros(3)
