@@ -205,7 +205,8 @@ def test_interrupt_exits_130_with_no_partial_file(fast_path_csv, tmp_path, capsy
     argv = ["solve", "--robot", "fanuc_m16ib", "--path", f, "--q0", q_arg(q0), "--out", out]
     code, _, err = run(argv, capsys)
     assert code == 130 and "interrupted" in err and "Traceback" not in err
-    assert list(out.iterdir()) == []
+    # only the run record written before solving (complete files); no results, no temp files
+    assert sorted(p.name for p in out.iterdir()) == ["path.csv", "run.json"]
 
 
 def test_module_docstring_lists_every_exit_status():
@@ -257,12 +258,41 @@ def test_live_viewer_is_local_on_free_ports_and_stops(m16):
     assert not _listening(web) and not _listening(cmd)
 
 
-def test_cli_replay_command_stops_its_server():
+def test_cli_replay_command_is_local_and_stops_its_server(m16, tmp_path, capsys, monkeypatch):
+    """``twa-pin replay DIR``: the server listens on 127.0.0.1 only (free ports) while the
+    command runs, and is gone when it returns."""
     parser = cli.build_parser()
     choices = next(a for a in parser._actions if a.dest == "command").choices
     if "replay" not in choices:
         pytest.skip("no 'twa-pin replay' command yet (twa_pin/cli_replay.py)")
-    pytest.skip("'twa-pin replay' exists: add a run of it here")  # pragma: no cover
+    if not Path("/proc/net/tcp").exists():
+        pytest.skip("needs /proc/net/tcp to read the listening addresses")
+    import twa_pin.viz
+
+    q = wrist_singular_curve(8)
+    q[:, 4] = 0.5
+    csv = tmp_path / "p.csv"
+    write_path_csv(csv, fk_path(m16, q, 1.0))
+    out = tmp_path / "out"
+    argv = ["solve", "--robot", "fanuc_m16ib", "--path", csv, "--q0", q_arg(q[0]), "--out", out]
+    assert run(argv, capsys)[0] == 0
+    seen = {}
+    real_replay = twa_pin.viz.replay
+
+    def watched(*args, **kwargs):
+        handle = real_replay(*args, **kwargs)
+        seen["web"] = int(handle.url.rsplit(":", 1)[1].split("/")[0])
+        seen["cmd"] = int(handle.zmq_url.rsplit(":", 1)[1])
+        seen["addresses"] = _listening(seen["web"]) | _listening(seen["cmd"])
+        seen["process"] = handle.process
+        return handle
+
+    monkeypatch.setattr(twa_pin.viz, "replay", watched)
+    code, stdout, _ = run(["replay", out, "--seconds", "0.3"], capsys)
+    assert code == 0 and "replay server stopped" in stdout
+    assert seen["addresses"] == {"0100007F"}  # 127.0.0.1 only, for both sockets
+    assert seen["process"].poll() is not None
+    assert not _listening(seen["web"]) and not _listening(seen["cmd"])
 
 
 # --------------------------------------------------------------------------- subprocess

@@ -225,11 +225,11 @@ def write_path_csv(path, toolpath: ToolPath, *, with_time: bool = True) -> None:
     cols = [toolpath.p, toolpath.e] + ([toolpath.t[:, None]] if with_time else [])
     table = np.hstack(cols)
     header = "x,y,z,i,j,k" + (",t" if with_time else "")
-    with open(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(f"# twa_pin tool path '{toolpath.name}': metres, seconds, base frame\n")
-        fh.write(header + "\n")
-        for row in table:
-            fh.write(",".join(f"{v:.17g}" for v in row) + "\n")
+    lines = [f"# twa_pin tool path '{toolpath.name}': metres, seconds, base frame", header]
+    lines += [",".join(f"{v:.17g}" for v in row) for row in table]
+    from .output import atomic_write_text  # written whole or not at all
+
+    atomic_write_text(path, "\n".join(lines) + "\n")
 
 
 # --------------------------------------------------------------------------- input checks
