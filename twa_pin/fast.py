@@ -405,14 +405,13 @@ class FastKernel:
         return None
 
     def _solve_twa(self, i, q, w, k):
-        f, s = self.f, self.f.s
+        f = self.f
         prm, core = self.prm, self._core
         prm[W : W + 6] = w
         prm[PD:HS] = self.pe[i]
         prm[PARTS : PARTS + 3] = 0.0
         use_k = max(k.tolist()) > 0
-        fixed = s.fixed_iterations
-        cap = fixed if fixed is not None else s.max_iter
+        fixed, cap = self._budget(i)
         buf_a, buf_b = self._bufs
         out = buf_a
         extra = None  # parts of reference iterations
@@ -451,6 +450,18 @@ class FastKernel:
         parts = (pt, pj, psg) if extra is None else (pt + extra[0], pj + extra[1], psg + extra[2])
         return self._record(i, q, it, ep, eo, None, parts, damped_any, sing_any)
 
+    def _budget(self, i):
+        """``(fixed_iterations, cap)`` of point ``i``, as the reference loop sets them (its
+        first point may be solved to tolerance from the seed: ``first_point_from_seed``)."""
+        s = self.f.s
+        fixed = s.fixed_iterations
+        cap = fixed if fixed is not None else s.max_iter
+        if i == 0 and getattr(self.f, "first_point_from_seed", False):
+            from . import follow
+
+            fixed, cap = None, max(s.max_iter, getattr(follow, "FIRST_POINT_MAX_ITER", 0))
+        return fixed, cap
+
     def _reference_iteration(self, i, q, w, k, it, cap):
         """One iteration exactly as the reference loop does it (rare: damping, antiparallel
         axis). Returns ``(q, parts or None when the point stops, damped)``; the errors at
@@ -463,7 +474,8 @@ class FastKernel:
         t, ep, eo = task_error(pose, f.path.p[i], f.path.e[i], f.desired_rotation(i))
         self.prm[EP], self.prm[EO] = ep, eo
         converged = ep <= s.tol_pos and eo <= s.tol_tilt
-        if it >= cap or (s.fixed_iterations is None and it >= 1 and converged):
+        fixed = self._budget(i)[0]
+        if it >= cap or (fixed is None and it >= 1 and converged):
             return q, None, False
         e = pose.rotation[:, 2].copy()
         dq, parts, damped = f.step(jac, t, e, q, w, k, lambda: self.sigma())
@@ -477,8 +489,7 @@ class FastKernel:
         p_d = self.f.path.p[i]
         virtual = f.virtual
         use_k = bool(np.any(k > 0))
-        fixed = s.fixed_iterations
-        cap = fixed if fixed is not None else s.max_iter
+        fixed, cap = self._budget(i)
         parts_sum = np.zeros(3)
         damped_any = sing_any = False
         it = 0

@@ -1,0 +1,200 @@
+"""The fused kernels of twa_pin.fast give the reference loop's numbers (no timing here)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from twa_pin import fast
+from twa_pin.errors import InputError
+from twa_pin.follow import Settings, _Follower, follow_path
+from twa_pin.robot import load_robot
+from twa_pin.scenarios import get_scenario
+from twa_pin.toolpath import ToolPath
+
+BACKENDS = ["numpy"] + (["numba"] if fast.numba_available() else [])
+
+
+def _run(robot, path, q0, backend, monkeypatch, **kw):
+    monkeypatch.setenv("TWA_PIN_NUMBA", "1" if backend == "numba" else "0")
+    return follow_path(robot, path, q0, kernel="fast", **kw)
+
+
+def _same(res, ref, tol=1e-10):
+    assert res.q.shape == ref.q.shape
+    assert np.abs(res.q - ref.q).max() <= tol
+    assert np.array_equal(res.iterations, ref.iterations)
+    assert np.abs(res.pos_error - ref.pos_error).max() <= tol
+    assert np.abs(res.tilt_error - ref.tilt_error).max() <= tol
+    assert np.abs(res.orient_error - ref.orient_error).max() <= tol
+    assert np.abs(res.sub_norms - ref.sub_norms).max() <= tol
+    assert np.allclose(res.mom, ref.mom, rtol=1e-9, atol=1e-12)
+    assert np.array_equal(res.damped, ref.damped)
+    assert np.array_equal(res.singular_active, ref.singular_active)
+
+
+@pytest.fixture(scope="module")
+def saddle():
+    sc = get_scenario("m710_saddle_weld", samples=300, turns=1)
+    robot = load_robot(sc.robot, tool=sc.tool)
+    q0 = follow_path(robot, sc.path, None, method="twa", w=sc.w, kernel="reference").q[0]
+    return sc, robot, q0
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    sc = get_scenario("m16_sphere_milling", samples_per_edge=20, turns=1)
+    robot = load_robot(sc.robot, tool=sc.tool)
+    q0 = follow_path(robot, sc.path, sc.q0, w=sc.w, kernel="reference").q[0]
+    return sc, robot, q0
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", ["twa", "rmrc", "augmented"])
+def test_saddle_weld_same_trajectory(saddle, method, backend, monkeypatch):
+    sc, robot, q0 = saddle
+    ref = follow_path(robot, sc.path, q0, method=method, w=sc.w, kernel="reference")
+    res = _run(robot, sc.path, q0, backend, monkeypatch, method=method, w=sc.w)
+    _same(res, ref)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_sphere_milling_with_singularity_term(sphere, backend, monkeypatch):
+    """Second scenario, k > 0 (per-posture SVD and the θ_Ts latch), fixed-iteration mode."""
+    sc, robot, q0 = sphere
+    for kw in ({"k": 0.05, "omega_o": 1.0}, {"fixed_iterations": 3}):
+        ref = follow_path(robot, sc.path, q0, w=sc.w, kernel="reference", **kw)
+        res = _run(robot, sc.path, q0, backend, monkeypatch, w=sc.w, **kw)
+        _same(res, ref)
+    # the latch really did act in the first case
+    ref = follow_path(robot, sc.path, q0, w=sc.w, k=0.05, omega_o=1.0, kernel="reference")
+    assert ref.singular_active.any()
+
+
+def _random_urdf(rng, path):
+    """A random serial 6R arm as URDF text: random link offsets and joint axes."""
+    links = ['<link name="base"/>']
+    joints = []
+    parent = "base"
+    for j in range(6):
+        xyz = rng.uniform(-0.3, 0.3, 3)
+        xyz[2] = abs(xyz[2]) + 0.05
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        name = f"l{j + 1}"
+        links.append(f'<link name="{name}"/>')
+        joints.append(
+            f'<joint name="j{j + 1}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{name}"/><origin xyz="{xyz[0]} {xyz[1]} {xyz[2]}" rpy="0 0 0"/>'
+            f'<axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>'
+            f'<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
+        )
+        parent = name
+    links.append('<link name="flange"/>')
+    joints.append(
+        f'<joint name="jf" type="fixed"><parent link="{parent}"/><child link="flange"/>'
+        '<origin xyz="0 0 0.1" rpy="0 0 0"/></joint>'
+    )
+    path.write_text(f'<robot name="rand">{"".join(links)}{"".join(joints)}</robot>')
+    return path
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_random_robots_same_trajectory(rng, tmp_path, backend, monkeypatch):
+    """Random 6R arms, a small circle around the TCP of a random posture, random weights."""
+    done = 0
+    for i in range(12):
+        urdf = _random_urdf(rng, tmp_path / f"r{i}.urdf")
+        robot = load_robot(str(urdf), tool=[0.0, 0.0, 0.05, 0.0, 0.0, 0.0], flange="flange")
+        q0 = rng.uniform(-1.5, 1.5, 6)
+        from twa_pin.kinematics import tcp_pose
+
+        pose = tcp_pose(robot, q0)
+        n = 40
+        s = np.linspace(0, 2 * np.pi, n)
+        u, v = pose.rotation[:, 0], pose.rotation[:, 1]
+        p = pose.translation + 0.01 * (np.outer(np.cos(s) - 1, u) + np.outer(np.sin(s), v))
+        e = np.tile(pose.rotation[:, 2], (n, 1))
+        path = ToolPath(np.linspace(0, 4, n), p, e, name="rand")
+        w = rng.uniform(0, 0.05, 6)
+        for method in ("twa", "rmrc", "augmented"):
+            try:
+                ref = follow_path(robot, path, q0, method=method, w=w, kernel="reference")
+            except Exception:  # unreachable / singular random arm: not a kernel question
+                continue
+            res = _run(robot, path, q0, backend, monkeypatch, method=method, w=w)
+            _same(res, ref, tol=1e-9)
+            done += 1
+    assert done >= 6
+
+
+def test_kernel_setting_and_dispatch(saddle, monkeypatch):
+    sc, robot, q0 = saddle
+    path = sc.path
+    with pytest.raises(InputError, match="kernel"):
+        Settings(kernel="turbo").check()
+    assert _Follower(robot, path, Settings(kernel="reference").check()).fast is None
+    assert _Follower(robot, path, Settings().check()).fast is not None  # auto
+    # gpm has no fused kernel: auto falls back to the reference, fast says why
+    assert _Follower(robot, path, Settings(method="gpm").check()).fast is None
+    with pytest.raises(InputError, match="no fused kernel"):
+        _Follower(robot, path, Settings(method="gpm", kernel="fast").check())
+    with pytest.raises(InputError, match="spin-free"):
+        _Follower(robot, path, Settings(task="full_pose", kernel="fast").check())
+    monkeypatch.setenv("TWA_PIN_NUMBA", "0")
+    assert _Follower(robot, path, Settings().check()).fast.backend == "numpy"
+
+
+def test_one_pinocchio_pass_per_iteration(saddle, monkeypatch):
+    """The last posture of a point is the first of the next: not evaluated twice."""
+    sc, robot, q0 = saddle
+    monkeypatch.setenv("TWA_PIN_NUMBA", "0")
+    s = Settings(w=sc.w).check()
+    follower = _Follower(robot, sc.path, s)
+    q, iters = q0, 0
+    w, k = np.asarray(sc.w, dtype=float), np.zeros(6)
+    for i in range(len(sc.path)):
+        rec = follower.solve_point(i, q, w, k)
+        q, iters = rec.q, iters + rec.iterations
+    assert follower.fast.evaluations == iters + 1
+
+
+def test_damped_fallback_matches_reference(monkeypatch):
+    """Through a wrist singularity (joint 5 at 0) the damped fallback gives the reference's
+    numbers, and flags the same points."""
+    robot = load_robot("fanuc_m16ib", tool=[0.0, 0.0, 0.15, 0.0, 0.0, 0.0])
+    from twa_pin.kinematics import tcp_pose
+
+    q0 = np.array([0.0, 0.3, -0.2, 0.0, 0.02, 0.0])
+    n = 30
+    ps, es = [], []
+    for t in np.linspace(0, 1, n):
+        q = q0 + t * np.array([0.0, 0.0, 0.0, 0.0, -0.04, 0.0])
+        pose = tcp_pose(robot, q)
+        ps.append(pose.translation)
+        es.append(pose.rotation[:, 2])
+    path = ToolPath(np.linspace(0, 3, n), np.array(ps), np.array(es), name="through-wrist")
+    damping = (2.0, 0.05)  # a wide damping band: the guard trips
+    ref = follow_path(robot, path, q0, kernel="reference", damping=damping)
+    assert ref.damped.any()
+    for backend in BACKENDS:
+        res = _run(robot, path, q0, backend, monkeypatch, damping=damping)
+        _same(res, ref)
+
+
+def test_reference_iteration_fallback_is_exact(saddle, monkeypatch):
+    """Every other core call handed to the reference iteration: same numbers."""
+    sc, robot, q0 = saddle
+    monkeypatch.setenv("TWA_PIN_NUMBA", "0")
+    calls = {"n": 0}
+    core = fast._twa_core_py
+
+    def flaky(j, h, prm, q, q_out, flags):
+        calls["n"] += 1
+        return fast._FALLBACK if calls["n"] % 2 else core(j, h, prm, q, q_out, flags)
+
+    monkeypatch.setattr(fast, "_twa_core_py", flaky)
+    ref = follow_path(robot, sc.path, q0, w=sc.w, kernel="reference")
+    res = follow_path(robot, sc.path, q0, w=sc.w, kernel="fast")
+    assert calls["n"] > len(sc.path)
+    _same(res, ref)
