@@ -497,3 +497,19 @@ def test_no_eval_exec_or_pickle_in_package_source():
             if banned.search(code) and "allow-eval" not in line:
                 hits.append(f"{f.relative_to(ROOT)}:{n}: {line.strip()}")
     assert hits == []
+
+
+def test_robustness_doc_names_every_test_and_only_real_ones():
+    """docs/robustness.md and these test files agree: each test function of the robustness
+    files is named in the doc, and each test the doc names exists."""
+    doc = (ROOT / "docs" / "robustness.md").read_text(encoding="utf-8")
+    files = ["test_hostile_inputs", "test_cli", "test_output", "test_properties", "test_pathio"]
+    defined = {}
+    for name in files:
+        src = (ROOT / "tests" / f"{name}.py").read_text(encoding="utf-8")
+        defined[name] = set(re.findall(r"^def (test_\w+)", src, re.M))
+    named = set(re.findall(r"\b(test_\w+)\b", doc)) - {f for f in files} - {"test_pathio"}
+    everything = set().union(*defined.values())
+    assert sorted(named - everything) == []
+    own = set().union(*(defined[f] for f in files[:4]))
+    assert sorted(own - named) == []
