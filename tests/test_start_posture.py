@@ -1,0 +1,139 @@
+"""Start posture of TWA (thesis §7.3): seed, one-turn and global starts, ranking, CLI hook."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+import pytest
+
+from twa_pin.errors import InputError
+from twa_pin.kinematics import tcp_pose
+from twa_pin.robot import load_robot
+from twa_pin.scenarios import get_scenario
+from twa_pin.start_posture import (
+    STARTS,
+    StartCandidate,
+    add_start_option,
+    compare_start_postures,
+    first_return,
+    rank_key,
+    resolve_start,
+    start_posture,
+)
+from twa_pin.toolpath import ToolPath
+
+
+@pytest.fixture(scope="module")
+def tilted():
+    """The M-16iB tilted-tool ellipse, coarse (two turns, about 100 points)."""
+    sc = get_scenario("m16_tilted_tool", spacing=0.02)
+    return load_robot(sc.robot, tool=sc.tool), sc.full_path(), sc
+
+
+@pytest.fixture(scope="module")
+def comparison(tilted):
+    robot, path, _ = tilted
+    return compare_start_postures(robot, path, robot.mid)  # mid-range as the given q0
+
+
+def _reaches(robot, q, path, tol=1e-5):
+    pose = tcp_pose(robot, q)
+    tilt = math.acos(min(1.0, float(pose.rotation[:, 2] @ path.e[0])))
+    return np.linalg.norm(pose.translation - path.p[0]) < tol and tilt < tol
+
+
+def test_first_return_finds_the_end_of_the_first_turn(tilted):
+    robot, path, sc = tilted
+    stop = first_return(path)
+    assert stop == len(sc.path) - 1
+    one = first_return(sc.path)
+    assert one == len(sc.path) - 1
+    t = np.arange(5.0)
+    open_path = ToolPath(t, np.c_[t, t * 0, t * 0], np.tile([0, 0, 1.0], (5, 1)))
+    assert first_return(open_path) is None
+
+
+def test_every_candidate_starts_on_the_first_point(tilted, comparison):
+    robot, path, _ = tilted
+    names = [c.name for c in comparison.candidates]
+    assert names == ["seed", "turn", "global", "given"]
+    for c in comparison.candidates:
+        assert c.q0 is not None, c.note
+        assert robot.within_limits(c.q0)
+        assert c.result is not None and len(c.result) == len(path)
+        # the TWA trajectory from every start reaches every point (its first one too)
+        assert np.max(c.result.pos_error) < 1e-6
+        assert _reaches(robot, c.result.q[0], path)
+
+
+def test_seed_and_turn_postures_reach_the_first_pose(tilted, comparison):
+    robot, path, _ = tilted
+    assert _reaches(robot, comparison.get("seed").q0, path)
+    # the one-turn posture is the seed run at the end of turn one: the same point
+    assert _reaches(robot, comparison.get("turn").q0, path, tol=1e-6)
+
+
+def test_best_is_first_by_the_ranking_rule(comparison):
+    good = [
+        c.metrics["min_distance_to_limits"] for c in comparison.candidates if c.metrics
+        and c.metrics["within_limits"]
+    ]  # fmt: skip
+    best_d = max(good)
+    keys = {c.name: rank_key(c, best_d) for c in comparison.candidates}
+    assert min(keys, key=keys.get) == comparison.best
+    assert np.array_equal(comparison.best_q0, comparison.get(comparison.best).q0)
+    table = comparison.markdown()
+    assert f"**{comparison.best}**" in table and table.count("\n") == 1 + 4
+
+
+def _cand(name, **m):
+    base = {
+        "complete": True,
+        "points": 10,
+        "within_limits": True,
+        "min_distance_to_limits": 0.5,
+        "min_omega_mom": 0.1,
+        "max_joint_speed": 1.0,
+    }
+    return StartCandidate(name, np.zeros(6), None, {**base, **m}, "", 0.0)
+
+
+def test_rank_key_orders_limits_then_distance_then_mom_then_speed():
+    inside = _cand("seed")
+    outside = _cand("turn", within_limits=False, min_distance_to_limits=0.9)
+    assert rank_key(inside, 0.5) < rank_key(outside, 0.5)
+    far = _cand("turn", min_distance_to_limits=0.6)
+    assert rank_key(far, 0.6) < rank_key(inside, 0.6)  # 0.1 rad apart: not a tie
+    tie_better_mom = _cand("global", min_distance_to_limits=0.49, min_omega_mom=0.2)
+    assert rank_key(tie_better_mom, 0.5) < rank_key(inside, 0.5)
+    slower = _cand("turn", max_joint_speed=0.5)
+    assert rank_key(slower, 0.5) < rank_key(inside, 0.5)
+    stopped = _cand("seed", complete=False, points=3)
+    assert rank_key(inside, 0.5) < rank_key(stopped, 0.5)
+    missing = StartCandidate("global", None, None, {}, "not run", 0.0)
+    assert rank_key(stopped, 0.5) < rank_key(missing, 0.5)
+
+
+def test_start_posture_strategies_and_cli_hook(tilted):
+    robot, path, sc = tilted
+    one = sc.path
+    q_seed = start_posture(robot, one, "seed")
+    q_turn = start_posture(robot, one, "turn")
+    for q in (q_seed, q_turn):
+        assert robot.within_limits(q) and _reaches(robot, q, one, tol=1e-6)
+    with pytest.raises(InputError):
+        start_posture(robot, one, "nope")
+    parser = argparse.ArgumentParser()
+    add_start_option(parser)
+    assert parser.parse_args([]).start is None
+    assert parser.parse_args(["--start", "turn"]).start == "turn"
+    assert set(STARTS) == {"seed", "turn", "global", "best"}
+    given = np.full(robot.n, 0.1)
+    # a given q0 wins unless --start is given
+    assert resolve_start(parser.parse_args([]), robot, one, given, {}) is given
+    q = resolve_start(parser.parse_args(["--start", "seed"]), robot, one, given, {})
+    assert np.allclose(q, q_seed)
+    q_best = resolve_start(parser.parse_args([]), robot, one, None, {"method": "twa"})
+    assert _reaches(robot, q_best, one, tol=1e-6)
