@@ -110,9 +110,12 @@ class Score:
             return 0.0
         return float(b - a)
 
-    def better_than(self, other: Score) -> bool:
-        """Fig. 5.1: whether ``self`` (current) is better than ``other`` (previous)."""
-        return self.gain_over(other) > 0.0
+    def better_than(self, other: Score, rel: float = 1e-9) -> bool:
+        """Fig. 5.1: whether ``self`` (current) is better than ``other`` (previous) by more
+        than round-off (``rel`` × the criterion's magnitude, at least ``rel``)."""
+        crit = self.criterion(other)
+        scale = max(1.0, abs(other._value(crit))) if math.isfinite(other._value(crit)) else 1.0
+        return self.gain_over(other) > rel * scale
 
     def __lt__(self, other: Score) -> bool:
         return self.better_than(other)
