@@ -224,7 +224,7 @@ def test_saddle_points_on_both_cylinders_and_axis_toward_p(inclination):
     sc = m710_saddle_weld(inclination=inclination)
     frame = sc.part_frame
     np.testing.assert_allclose(frame[:3, 3], [1.15, 0.2, -0.2])
-    np.testing.assert_allclose(frame[:3, :3], np.eye(3))
+    np.testing.assert_allclose(frame[:3, :3], rot_z(1.5 * math.pi), atol=1e-15)
     q = (sc.path.p - frame[:3, 3]) @ frame[:3, :3]  # back to the part frame
     a1 = np.array([1.0, 0.0, 0.0])
     a2 = np.array([math.cos(inclination), 0.0, math.sin(inclination)])
@@ -259,13 +259,57 @@ def test_saddle_timing_spacing_and_weights():
     np.testing.assert_allclose(sc.w, 0.01)
     np.testing.assert_allclose(sc.k, 0.01)
     assert sc.turns == 2
-    # e_t || e6: the tool is a pure translation along flange z
-    np.testing.assert_allclose(sc.tool[:3, :3], np.eye(3))
-    np.testing.assert_allclose(sc.tool[:3, 3], [0, 0, 0.2])
+    # e_t || e6, the torch leaves the flange outward: [Rx(pi), (0, 0, -L)]
+    np.testing.assert_allclose(sc.tool[:3, :3], rot_x(math.pi), atol=1e-15)
+    np.testing.assert_allclose(sc.tool[:3, 3], [0, 0, -0.2], atol=1e-15)
     fast = m710_saddle_weld(speed=0.05, samples=400, tool_length=0.3)
     assert len(fast.path) == 401
     assert fast.path.duration == pytest.approx(fast.path.length / 0.05, rel=1e-9)
-    assert fast.tool[2, 3] == 0.3
+    assert fast.tool[2, 3] == pytest.approx(-0.3)
+    off = m710_saddle_weld(tool_offset=0.05)
+    np.testing.assert_allclose(off.tool[:3, 3], [0.05, 0, -0.2], atol=1e-15)
+    assert "tool_offset" in off.description and off.path.meta["tool_offset_m"] == 0.05
+
+
+def _m710_at_zero(tool):
+    from twa_pin.kinematics import frame_pose, tcp_pose
+    from twa_pin.robot import load_robot
+
+    robot = load_robot("fanuc_m710ic50", tool=tool)
+    q = np.zeros(6)
+    wrist = frame_pose(robot, q, robot.frame_id("joint_5")).translation
+    flange = frame_pose(robot, q, robot.flange_frame)
+    return wrist, flange, tcp_pose(robot, q)
+
+
+def test_m710_table_3_5_flange_z_points_into_the_wrist():
+    wrist, flange, _ = _m710_at_zero(np.eye(4))
+    outward = flange.translation - wrist
+    outward /= np.linalg.norm(outward)
+    np.testing.assert_allclose(outward, [-1, 0, 0], atol=1e-12)  # forearm and b6 along -x0
+    np.testing.assert_allclose(flange.rotation[:, 2], [1, 0, 0], atol=1e-12)  # flange z = +x0
+
+
+@pytest.mark.parametrize("name", ["m710_saddle_weld", "m710_rectangle_perp", "m710_tool60"])
+def test_m710_tools_leave_the_flange_outward(name):
+    sc = get_scenario(name)
+    wrist, flange, tcp = _m710_at_zero(sc.tool)
+    d_flange = np.linalg.norm(flange.translation - wrist)
+    assert np.linalg.norm(tcp.translation - wrist) > d_flange + 0.1  # beyond the flange
+    assert "Rx(pi)" in sc.description
+
+
+def test_saddle_default_yaw_is_270_deg_and_documented():
+    sc = m710_saddle_weld()
+    assert sc.path.meta["yaw_deg"] == pytest.approx(270.0)
+    np.testing.assert_allclose(sc.part_frame[:3, :3], rot_z(1.5 * math.pi), atol=1e-15)
+    np.testing.assert_allclose(sc.part_frame[:3, 3], [1.15, 0.2, -0.2])
+    assert "reachability" in sc.description
+    # the branch axis (cos g, 0, sin g) of the part leans toward the robot's -y
+    a2 = sc.part_frame[:3, :3] @ [math.cos(SADDLE_DEFAULT_INCLINATION), 0, 0]
+    assert a2[1] < -0.5 and abs(a2[0]) < 1e-12
+    zero = m710_saddle_weld(yaw=0.0)
+    np.testing.assert_allclose(zero.part_frame[:3, :3], np.eye(3))
 
 
 def test_saddle_rejects_bad_inclination():
@@ -306,7 +350,8 @@ def test_tilted_tool_is_neither_parallel_nor_perpendicular():
 
 def test_tool60_angle_and_base_paths():
     sc = m710_tool60()
-    assert math.degrees(math.acos(sc.tool[:3, 2] @ [0, 0, 1])) == pytest.approx(60.0)
+    # 60 deg from the outward direction -flange z (= +-e6 as an axis)
+    assert math.degrees(math.acos(sc.tool[:3, 2] @ [0, 0, -1])) == pytest.approx(60.0)
     np.testing.assert_allclose(sc.path.p, m710_saddle_weld().path.p)
     rect = m710_tool60(base_path="rectangle")
     np.testing.assert_allclose(rect.path.p, m710_rectangle_perp().path.p)

@@ -104,7 +104,7 @@ def _solve_inputs(args):
 
     loaded = _load_path_arg(args)
     scenario = loaded if hasattr(loaded, "path") and hasattr(loaded, "robot") else None
-    path = scenario.path if scenario else loaded
+    path = scenario.full_path() if scenario else loaded
     robot_name = args.robot or (scenario.robot if scenario else None)
     if robot_name is None:
         raise InputError("give --robot NAME|URDF")
@@ -242,11 +242,12 @@ def cmd_demo(args) -> int:
     out = prepare_out_dir(args.out, args.force)
     sc = get_scenario("m710_saddle_weld")
     robot = load_robot(sc.robot, tool=sc.tool)
-    _say(f"twa-pin demo: {sc.robot}, saddle weld, {len(sc.path)} points, {sc.path.duration:.0f} s")
+    full = sc.full_path()
+    _say(f"twa-pin demo: {sc.robot}, saddle weld, {len(full)} points, {full.duration:.0f} s")
     rows = []
     results = {}
     for method in ("rmrc", "twa"):
-        res = follow_path(robot, sc.path, sc.q0, method=method, w=sc.w)
+        res = follow_path(robot, full, sc.q0, method=method, w=sc.w)
         results[method] = res
         rows.append((method, res.metrics()))
         sub = out / method

@@ -21,12 +21,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .dh import builtin_tables, load_dh
 from .errors import InputError
 from .frames import as_transform, rot_x, rot_y, rot_z, transform
+from .secondary import range_normalised_weights
 from .toolpath import ToolPath
 
 __all__ = [
+    "M710_TORCH_FLIP",
     "SADDLE_DEFAULT_INCLINATION",
+    "SADDLE_DEFAULT_YAW",
     "SADDLE_PRINTED_LENGTH",
     "SCENARIOS",
     "Scenario",
@@ -53,6 +57,23 @@ SADDLE_DEFAULT_INCLINATION = 0.9221091506
 SADDLE_DEFAULT_PERIOD = 133.0
 #: Part frame of the saddle weld in the M-710iC/50 base frame, eq 3.30 (mm → m).
 M710_PART_FRAME = transform(None, [1.150, 0.200, -0.200])
+#: Default yaw of the saddle part about its z axis [rad]: 270°, the only one of the four
+#: horizontal orientations that the Table 3.5 arm follows within its limits for two turns with
+#: the outward torch (see :func:`m710_saddle_weld`).
+SADDLE_DEFAULT_YAW = 1.5 * math.pi
+#: Flange → "outward" frame of the M-710iC/50: ``Rx(π)``. Table 3.5 as printed has α₆ = 180°,
+#: so the flange z axis points back INTO the wrist (at q = 0 the forearm and b₆ run along −x₀
+#: while flange z = +x₀); a torch mounted on the flange face leaves it along −(flange z).
+#: Every M-710 tool is this flip followed by the tool's own geometry.
+M710_TORCH_FLIP = transform(rot_x(math.pi), [0.0, 0.0, 0.0])
+
+_M710_FLIP_NOTE = (
+    "Tool direction: Table 3.5 is kept exactly as printed, but its alpha6 = 180 deg makes the "
+    "flange z axis point back into the wrist (at q = 0 the forearm and b6 run along -x0 while "
+    "flange z = +x0), so a plain Tz(L) would put the TCP inside the forearm, next to the wrist "
+    "centre. The torch therefore leaves the flange outward: A_tool = [Rx(pi), 0] composed with "
+    "the tool's own geometry (tool z = -flange z for a straight torch)."
+)
 
 
 @dataclass(frozen=True)
@@ -87,6 +108,7 @@ class Scenario:
     turns: int
     description: str
     joint_limits: dict[int, tuple[float, float]] | None = field(default=None)
+    q_ref: np.ndarray | None = field(default=None)
 
     def full_path(self) -> ToolPath:
         """The path run ``turns`` times back to back (:meth:`ToolPath.repeated`)."""
@@ -189,20 +211,24 @@ def puma_circle(period: float = 285.0, samples: int = 285, turns: int = 2) -> Sc
         "e = Q k (z of the tool frame, SPEC §2, not the flange z of eq 3.16); x_ref = Q's x "
         "column so the non-redundant baseline (eq 2.24) tracks the full printed Q. q0 = theta_0 "
         "of eq 3.18 (also the reference posture of h, eq 3.17). The thesis gives no PUMA "
-        "joint limits and no numeric W (eq 3.10 needs limits), so w = None: the solver's "
-        "range-normalised preset with published PUMA 560 limits applies."
+        "joint limits and no numeric W (eq 3.10 needs limits): w is eq 3.10's "
+        "W = 1/(θmax − θmin) with the published PUMA 560 limits of the DH file, and q_ref = θ0 "
+        "(eq 3.17 pulls toward θ0, not toward mid-range)."
     )
+    table = load_dh(builtin_tables()["puma500"])
+    theta0 = np.array([math.pi / 2, -math.pi / 3, math.pi, math.pi / 4, math.pi / 3, math.pi])
     return Scenario(
         name="puma_circle",
         robot="puma500",
         tool=tool,
         path=path,
         part_frame=np.eye(4),
-        w=None,
+        w=range_normalised_weights(table.lower, table.upper),
         k=None,
-        q0=np.array([math.pi / 2, -math.pi / 3, math.pi, math.pi / 4, math.pi / 3, math.pi]),
+        q0=theta0,
         turns=turns,
         description=description,
+        q_ref=theta0,
     )
 
 
@@ -491,6 +517,23 @@ def _saddle_path(
     return ToolPath(t, p, e, name=name, meta=meta), meta
 
 
+def m710_saddle_frame(yaw: float = SADDLE_DEFAULT_YAW, part_frame: ArrayLike | None = None):
+    """Part frame of the saddle weld: ``part_frame · Rz(yaw)`` (default eq 3.30's translation).
+
+    Args:
+        yaw: rotation of the part about its own z axis [rad].
+        part_frame: 4×4 frame in the base frame before the yaw; default eq 3.30.
+
+    Returns:
+        The part frame, shape ``(4, 4)`` [m].
+    """
+    yaw = float(yaw)
+    if not math.isfinite(yaw):
+        raise InputError(f"yaw must be a finite angle [rad], got {yaw!r}")
+    frame = M710_PART_FRAME if part_frame is None else as_transform(part_frame)
+    return frame @ transform(rot_z(yaw), [0.0, 0.0, 0.0])
+
+
 def m710_saddle_weld(
     inclination: float = SADDLE_DEFAULT_INCLINATION,
     tool_length: float = 0.2,
@@ -500,32 +543,49 @@ def m710_saddle_weld(
     spacing: float = 0.001,
     turns: int = 2,
     part_frame: ArrayLike | None = None,
+    yaw: float = SADDLE_DEFAULT_YAW,
+    tool_offset: float = 0.0,
 ) -> Scenario:
     """Fanuc M-710iC/50 saddle weld, trajectory Λ₃ (§3.5 L1633–1700, §4.3, §5.4.2).
 
     Intersection of a 400 mm and a 250 mm cylinder whose axes meet at P (part-frame origin),
-    tool axis always toward P, ``e_t ∥ e₆`` (tool = translation along flange z), part frame
-    eq 3.30, constant speed, w = k = 0.01 (eqs 3.32, 4.13).
+    tool axis always toward P, ``e_t ∥ e₆``, part frame eq 3.30 turned by ``yaw`` about its
+    z axis, constant speed, w = k = 0.01 (eqs 3.32, 4.13).
+
+    The torch leaves the flange outward: ``A_tool = [Rx(π), (tool_offset, 0, −tool_length)]``
+    (:data:`M710_TORCH_FLIP`; Table 3.5's α₆ = 180° makes flange z point into the wrist), so
+    the tool z is −flange z, still ∥ e₆.
 
     Args:
         inclination: γ between the cylinder axes [rad]; default ≈ 52.83° gives the printed
             1829 mm (90° gives 1618 mm).
-        tool_length: flange → TCP distance along flange z [m] (not printed; 0.2 m assumed).
+        tool_length: flange → TCP distance along the torch (−flange z) [m] (not printed; 0.2 m).
         speed: TCP speed [m/s]; ``None``: ``length / period``.
         period: duration of one turn [s] when ``speed`` is ``None`` (133 s: see description).
         samples: segments per turn; ``None``: ``ceil(length / spacing)``.
         spacing: target point spacing [m] when ``samples`` is ``None``.
         turns: consecutive turns (two in the thesis).
-        part_frame: part frame in the base frame (4×4); default eq 3.30.
+        part_frame: part frame in the base frame (4×4) before the yaw; default eq 3.30.
+        yaw: rotation of the part about its own z axis [rad]; default 270° (the branch leans
+            toward the robot's −y), chosen by reachability (see description).
+        tool_offset: **not in the thesis**: lateral TCP offset from axis 6 along flange x [m],
+            default 0. With 0 the TCP is on axis 6 and the spin about e moves joint 6 only, so
+            J's singular values do not depend on the spin (see ``docs/reproduce_ch4.md``).
     """
     tool_length = _positive(tool_length, "tool_length")
+    tool_offset = float(tool_offset)
+    if not math.isfinite(tool_offset):
+        raise InputError(f"tool_offset must be a finite length [m], got {tool_offset!r}")
     turns = _count(turns, "turns", 1)
-    frame = M710_PART_FRAME if part_frame is None else as_transform(part_frame)
+    frame = m710_saddle_frame(yaw, part_frame)
     local, meta = _saddle_path(inclination, speed, period, samples, spacing, "m710_saddle_weld")
     path = local.transformed(frame)
     meta.update(
         scenario="m710_saddle_weld",
         tool_length_m=tool_length,
+        tool_offset_m=tool_offset,
+        yaw_rad=float(yaw),
+        yaw_deg=math.degrees(float(yaw)),
         thesis_length_m=SADDLE_PRINTED_LENGTH,
         thesis_speed_printed_mm_per_min=75.0,
         test_III_weights={"w": [0.01] * 5 + [0.03], "k": [0.01] * 5 + [0.05]},
@@ -536,41 +596,46 @@ def m710_saddle_weld(
     return Scenario(
         name="m710_saddle_weld",
         robot="fanuc_m710ic50",
-        tool=transform(None, [0.0, 0.0, tool_length]),
+        tool=M710_TORCH_FLIP @ transform(None, [tool_offset, 0.0, tool_length]),
         path=path,
         part_frame=frame,
         w=np.full(6, 0.01),
         k=np.full(6, 0.01),
         q0=None,
         turns=turns,
-        description=_saddle_description(meta, tool_length),
+        description=_saddle_description(meta, tool_length, tool_offset),
     )
 
 
-def _saddle_description(meta: dict, tool_length: float) -> str:
+def _saddle_description(meta: dict, tool_length: float, tool_offset: float = 0.0) -> str:
+    offset = (
+        "TCP on axis 6 (tool_offset = 0)"
+        if tool_offset == 0.0
+        else f"TCP {tool_offset} m off axis 6 along flange x (tool_offset, NOT in the thesis)"
+    )
     return (
         "Fanuc M-710iC/50 saddle weld, thesis §3.5 (L1633-1700), Tests I-III (§4.3) and IV "
         "(§5.4.2). Two cylinders, radii 400 and 250 mm, axes meeting at P = part-frame origin; "
         "the weld is their intersection (upper branch). Reconstructed orientation (Fig. 3.7 is "
-        "not legible in the text): the 400 mm cylinder lies along the part x axis (pointing "
-        "away from the robot), the 250 mm branch rises in the part x-z plane, axis "
-        "(cos g, 0, sin g), leaning away from the robot (+x). Of the four horizontal "
-        "orientations (branch leaning away, toward, left, right), a plain 5-DOF "
-        "damped-least-squares IK sweep of the Table 3.5 arm found a within-limits posture "
-        "along the whole weld only for this one (about 5 deg margin with a 0.2 m torch, "
-        "before any redundancy resolution); the others bend joint 5 past 125 deg. "
-        "Inclination g = "
+        "not legible in the text): in the part's own axes the 400 mm cylinder lies along x and "
+        "the 250 mm branch rises in the x-z plane, axis (cos g, 0, sin g); the part is turned "
+        f"by yaw = {meta['yaw_deg']:.0f} deg about its z axis. Default yaw 270 deg (branch "
+        "leaning toward the robot's -y), chosen by reachability, not to match a number: with "
+        "the outward 0.2 m torch, of the four yaws 0/90/180/270 deg only 270 lets TWA (w = "
+        "0.01) follow two turns within the Table 3.5 limits (about 0.12 rad margin); yaw 0 "
+        "(branch leaning away, +x) has an unreachable point and 90/180 push J5/J2 past their "
+        "limits. Inclination g = "
         f"{meta['inclination_deg']:.3f} deg: the printed length 1829 mm (L1654) is not "
         "reached with perpendicular axes (1618 mm), g = 52.833 deg gives it (computed "
         f"numerically; this path: {meta['length_m'] * 1000:.1f} mm). Part frame eq 3.30 "
-        "(1150, 200, -200) mm, no rotation (unless part_frame is given). Tool axis "
-        "e = (P - p)/|P - p|; e_t || e6, so the "
-        f"tool is a pure translation of {tool_length} m along flange z (not printed; a short "
-        "straight torch). Speed: the printed 75 mm/min would make one turn last 24 min, but "
+        "(1150, 200, -200) mm translation (unless part_frame is given), then the yaw. Tool "
+        "axis e = (P - p)/|P - p|; e_t || e6: a straight torch of "
+        f"{tool_length} m (not printed), {offset}. " + _M710_FLIP_NOTE + " Speed: the printed "
+        "75 mm/min would make one turn last 24 min, but "
         "the near-singular instants 61 s and 194 s (eq 3.33, L1680; 64/197 s in Test II) are "
         f"one turn apart, so one turn takes about 133 s: {meta['speed_m_per_s'] * 1000:.2f} "
         f"mm/s ({meta['speed_m_per_s'] * 60000:.0f} mm/min), {meta['samples']} segments per "
-        "turn. Start at phi = 0 (the branch point nearest the robot on the x-z plane), "
+        "turn. Start at phi = 0 (in part axes the branch point on the x-z plane at -x), "
         "travelling counter-clockwise seen from the branch's end (about +a2). "
         "w = k = 0.01 (eqs 3.32, 4.13); "
         "Test III / IV weights (eqs 4.15-4.16, 5.8-5.9) are in path.meta. Two turns."
@@ -633,11 +698,11 @@ def m710_rectangle_perp(
     """Fanuc M-710iC/50 tracing a rectangle with a tool ``e_t ⊥ e₆`` (§5.4.1, eqs 5.5–5.7).
 
     The thesis shows only a picture (Fig. 5.3): the rectangle, its size and the tool are
-    reconstructed. A right-angle tool: a body ``tool_body`` along flange z, then the tip
-    ``tool_tip`` along flange x, tool z = flange x (``A_tool = [Ry(π/2), (tool_tip, 0,
-    tool_body)]``). The rectangle (rounded corners so that the baseline's tangent-based
-    ``x_ref`` is continuous) lies in the part x–y plane, centred at the part origin, tool axis
-    down (−z of the part frame, into the part).
+    reconstructed. A right-angle tool: a body ``tool_body`` out of the flange (−flange z), then
+    the tip ``tool_tip`` along flange x, tool z = flange x (``A_tool = Rx(π) · [Ry(π/2),
+    (tool_tip, 0, tool_body)]``, :data:`M710_TORCH_FLIP`). The rectangle (rounded corners so
+    that the baseline's tangent-based ``x_ref`` is continuous) lies in the part x–y plane,
+    centred at the part origin, tool axis down (−z of the part frame, into the part).
 
     Args:
         length: rectangle side along part x [m].
@@ -677,12 +742,14 @@ def m710_rectangle_perp(
         "equations": "5.5, 5.6, 5.7",
     }
     path = ToolPath(t, p, e, name="m710_rectangle_perp", meta=meta).transformed(frame)
-    tool = transform(rot_y(math.pi / 2), [tool_tip, 0.0, tool_body])
+    tool = M710_TORCH_FLIP @ transform(rot_y(math.pi / 2), [tool_tip, 0.0, tool_body])
     description = (
         "Fanuc M-710iC/50, tool axis perpendicular to joint 6 (e_t ⊥ e6), rectangular part, "
         "thesis §5.4.1 (eqs 5.5-5.7, Figs 5.3-5.5). Not printed, reconstructed: a right-angle "
-        f"tool (body {tool_body} m along flange z, tip {tool_tip} m along flange x; tool z = "
-        f"flange x); a {length} x {width} m rectangle with {fillet} m corner fillets in the "
+        f"tool (body {tool_body} m out of the flange along -flange z, then tip {tool_tip} m "
+        "along flange x; tool z = flange x). "
+        + _M710_FLIP_NOTE
+        + f" Part: a {length} x {width} m rectangle with {fillet} m corner fillets in the "
         "part x-y plane centred at the part origin, traced counter-clockwise from the middle "
         "of the -y side, tool axis vertical down into the part; the part frame of eq 3.30 "
         f"(same cell as the saddle weld); constant speed {speed} m/s. w = k = 0.01 (eq 5.5). "
@@ -808,8 +875,9 @@ def m710_tool60(
     §6.3 reuses "the same task of arc-welding path" with a new tool whose axis is 60° from
     e₆ "instead of 0 deg": 0° is the saddle weld of §5.4.2 (the text says §5.4.1, whose tool
     is at 90°), so the default ``base_path`` is the saddle; ``"rectangle"`` takes §5.4.1's.
-    Tool (not printed): a bent torch, body ``tool_body`` along flange z, then ``tool_tip``
-    along the tool axis ``Ry(tool_angle) k``.
+    Tool (not printed): a bent torch, body ``tool_body`` out of the flange (−flange z, see
+    :data:`M710_TORCH_FLIP`), then ``tool_tip`` along the tool axis ``Ry(tool_angle) k`` of
+    that flipped frame: ``A_tool = Rx(π) · [Ry(α), body k + tip Ry(α) k]``.
 
     Args:
         tool_angle: angle between e_t and e₆ [rad] (60°).
@@ -829,7 +897,7 @@ def m710_tool60(
     _check_params(f"m710_tool60 (base_path={base_path!r})", bases[base_path], path_params)
     base = bases[base_path](turns=turns, **path_params)
     r = rot_y(tool_angle)
-    tool = transform(r, np.array([0.0, 0.0, body]) + tip * r[:, 2])
+    tool = M710_TORCH_FLIP @ transform(r, np.array([0.0, 0.0, body]) + tip * r[:, 2])
     meta = dict(base.path.meta)
     meta.update(
         scenario="m710_tool60",
@@ -849,8 +917,10 @@ def m710_tool60(
         f"arc-welding path' (L2452); base_path = {base_path!r}: the saddle weld by default, "
         "because the tool replaces one at '0 deg' (e_t || e6, §5.4.2), although the text "
         "cites §5.4.1. Not printed, reconstructed: a bent torch, body "
-        f"{body} m along flange z then {tip} m along the tool axis "
-        f"Ry({math.degrees(tool_angle):.0f} deg) k. Initial weights w = k = 0.01 (eq 5.5). "
+        f"{body} m out of the flange (-flange z) then {tip} m along the tool axis "
+        f"Ry({math.degrees(tool_angle):.0f} deg) k of the flipped frame: A_tool = Rx(pi) "
+        "[Ry(a), body k + tip Ry(a) k], because Table 3.5's flange z points into the wrist. "
+        "Initial weights w = k = 0.01 (eq 5.5). "
         "Test A's J5 limit is quoted as 120 "
         "deg, Table 3.5 says 125 deg. Base path: " + base.description
     )
