@@ -73,7 +73,9 @@ def test_other_methods_follow(m16, path, method):
 
 def test_fixed_iteration_mode(m16, path):
     res = follow_path(m16, path, method="twa", fixed_iterations=3)
-    assert np.all(res.iterations == 3)
+    assert np.all(res.iterations[1:] == 3)
+    # the start posture is a seed: the first point is solved to tolerance, not 3 iterations
+    assert res.pos_error[0] < 1e-6
 
 
 def test_unreachable_point_stops_with_partial(m16, path):

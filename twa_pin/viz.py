@@ -47,9 +47,10 @@ import zmq
 from meshcat.animation import Animation
 from meshcat.servers.tree import SceneTree, find_node, walk
 
-from .errors import InputError, TwaPinError
+from .errors import InputError, TwaPinError, URDFError
 from .result import Result
 from .robot import Robot
+from .urdf import resolve_mesh_uri
 
 __all__ = [
     "DEFAULT_MARGIN",
@@ -268,8 +269,12 @@ class _Shaped(mg.Geometry):
         return out
 
 
-def _shape(go: pin.GeometryObject) -> _Shaped | None:
-    """meshcat geometry of a Pinocchio geometry object, or ``None`` if unsupported."""
+def _shape(go: pin.GeometryObject, roots: Sequence[str] = ()) -> _Shaped | None:
+    """meshcat geometry of a Pinocchio geometry object, or ``None`` if unsupported.
+
+    Mesh files are read only from inside ``roots`` (the robot's package folders): a URDF
+    whose mesh path escapes them (``..``, symlinks, absolute paths) shows no mesh.
+    """
     geom = go.geometry
     kind = type(geom).__name__
     scale = np.diag(np.append(np.asarray(go.meshScale, dtype=float), 1.0))
@@ -282,14 +287,18 @@ def _shape(go: pin.GeometryObject) -> _Shaped | None:
     if kind == "Sphere":
         return _Shaped(mg.Sphere(geom.radius), np.eye(4))
     fmt = _MESH_FORMATS.get(Path(go.meshPath).suffix.lower()) if go.meshPath else None
-    if fmt is None or not Path(go.meshPath).is_file():
+    if fmt is None:
+        return None
+    try:
+        mesh_file = resolve_mesh_uri(go.meshPath, roots)
+    except URDFError:
         return None
     loader = {
         "dae": mg.DaeMeshGeometry,
         "obj": mg.ObjMeshGeometry,
         "stl": mg.StlMeshGeometry,
     }[fmt]
-    return _Shaped(loader.from_file(go.meshPath), scale)
+    return _Shaped(loader.from_file(str(mesh_file)), scale)
 
 
 def _set_object(
@@ -344,7 +353,7 @@ def _add_robot(vis: meshcat.Visualizer, robot: Robot, q0: np.ndarray) -> list[st
     names = [_safe(str(n)) for n in model.names]
     geoms = visual_model(robot)
     for go in geoms.geometryObjects:
-        shape = _shape(go)
+        shape = _shape(go, robot.package_dirs)
         if shape is None:
             continue
         color, opacity = _color(go.meshColor)
