@@ -420,8 +420,10 @@ def reproduce_ch3(out_dir: str | Path = "docs", progress: Callable[[str], None] 
         "`twa-pin reproduce ch3 --timing` measures and prints them. In our implementation "
         "both line-9 steps are one LU/normal-equation solve of a 6×6 or 6×7 system with three "
         "right-hand sides, so the line-9 ratio is well below the thesis's 3.5 (which came from "
-        "a pseudo-inverse of the non-square augmented Jacobian versus an inverse); the whole "
-        "iteration is dominated by the Pinocchio kinematics common to both. (b) total "
+        "a pseudo-inverse of the non-square augmented Jacobian versus an inverse). The "
+        "whole-iteration ratio mostly measures implementation, not method: TWA runs through the "
+        "fused per-point kernel (`twa_pin.fast`) and the augmented method through the "
+        "reference loop, so it comes out larger than the thesis's 1.3. (b) total "
         "iterations to p_e < 0.001 m and o_e < 0.01 rad at every point (at least one iteration "
         "per point, as line 9 is applied at every point):\n",
         t34,
@@ -656,8 +658,10 @@ def reproduce_ch4(out_dir: str | Path = "docs", progress: Callable[[str], None] 
         "reconstruction comes as close to a singularity as the thesis's Test I (ω_cond 163, "
         "ω_ps 157). The gradients keep ω_cond near 5 at every angle, far better than eq 4.9, "
         "but a gain that large makes the spin fast (hundreds of deg/s on joints 4 and 6 at "
-        "the larger angles) and can push a joint out of its limits or stall the iteration; "
-        "eq 4.9's latch pull also gives joint-speed spikes at some angles. Neither is a free "
+        "the larger angles) and can push a joint out of its limits or stall the iteration. "
+        "Eq 4.9 is not monotone either: at 30°–37.5° its latch pull gives joint-speed spikes "
+        "of several hundred deg/s, and at 45° it makes things worse than no term at all (lower "
+        "min ω_mom, higher ω_cond, a joint out of its limits). Neither is a free "
         "lunch: the gain has to be tuned per task, which is what chapters 5–6 are about.",
         "",
         "![tool at 60 deg: indices](img/ch4_tool60_indices.png)",
