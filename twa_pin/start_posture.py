@@ -369,26 +369,36 @@ def compare_start_postures(
 
 
 def best_start_posture(
-    robot: Robot, path: ToolPath, *, include_global: bool | str = "auto", **follow_overrides
+    robot: Robot,
+    path: ToolPath,
+    q0: ArrayLike | None = None,
+    *,
+    include_global: bool | str = "auto",
+    **follow_overrides,
 ) -> np.ndarray:
-    """The best of the ``seed``, ``turn`` (and ``global``) starts, shape ``(n,)`` [rad].
+    """The best of the ``seed``, ``turn`` (and ``global``) starts — and of ``q0`` when one is
+    given — shape ``(n,)`` [rad].
 
     ``include_global="auto"`` runs the global plan only with closed-form IK (cheap enough to
     be a default, module docstring). Other arguments as :func:`compare_start_postures`.
     """
     return compare_start_postures(
-        robot, path, include_global=include_global, **follow_overrides
+        robot, path, q0, include_global=include_global, **follow_overrides
     ).best_q0
 
 
 def start_posture(
-    robot: Robot, path: ToolPath, start: str = "best", **follow_overrides
+    robot: Robot,
+    path: ToolPath,
+    start: str = "best",
+    q0: ArrayLike | None = None,
+    **follow_overrides,
 ) -> np.ndarray:
     """The start posture of one strategy of :data:`STARTS`, shape ``(n,)`` [rad].
 
     ``seed`` and ``global`` compute only their own candidate; ``turn`` needs the seed run
     (and falls back to ``seed`` on an open path, which has no turn); ``best`` is
-    :func:`best_start_posture`.
+    :func:`best_start_posture` (with ``q0``, if given, as one more candidate).
 
     Raises:
         InputError: unknown ``start``.
@@ -401,7 +411,7 @@ def start_posture(
         raise InputError(f"unknown start {start!r}; known: {', '.join(STARTS)}")
     overrides = {"method": "twa", **follow_overrides}
     if start == "best":
-        return best_start_posture(robot, path, **overrides)
+        return best_start_posture(robot, path, q0, **overrides)
     if start == "global":
         return global_start(robot, path)
     settings = Settings(**{**Settings().__dict__, **overrides}).check()
@@ -431,14 +441,16 @@ def add_start_option(parser) -> None:
 
 
 def resolve_start(args, robot: Robot, path: ToolPath, q0, overrides: dict):
-    """The start posture ``twa-pin solve`` uses: ``q0`` if given and ``--start`` is not,
-    else :func:`start_posture` with ``--start`` (default ``best``); returns ``(n,)`` [rad]."""
+    """The start posture ``twa-pin solve`` uses, ``(n,)`` [rad]: ``q0`` (``--q0`` or the
+    scenario's) if given and ``--start`` is not; else :func:`start_posture` with ``--start``
+    (default ``best``, where a given ``q0`` is one more candidate). The baselines
+    (``--method`` other than twa) without ``--start`` keep their own default."""
     start = getattr(args, "start", None)
     if start is None and q0 is not None:
         return q0
     if overrides.get("method", "twa") != "twa" and start is None:
         return q0  # the baselines keep their own default (posture.initial_posture)
-    return start_posture(robot, path, start or "best", **overrides)
+    return start_posture(robot, path, start or "best", q0, **overrides)
 
 
 # --------------------------------------------------------------------------- report
@@ -496,7 +508,8 @@ def initial_posture_report(names=REPORT_SCENARIOS) -> str:
         "then the larger minimum ω_mom (within 1 %), then the lower maximum joint speed, then "
         "the cheaper start. The best is in bold. `twa-pin solve --start best` (the default "
         "when no `--q0` and no scenario `q0` is given) ranks seed, turn and — with closed-form "
-        "IK only — global; the given `q0` is not a candidate there.",
+        "IK only — global, plus `--q0` or the scenario's `q0` when one is given (`--start "
+        "best` must then be asked for: a given `q0` alone is used as it is).",
         "",
     ]
     summary = []
