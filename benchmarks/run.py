@@ -163,6 +163,24 @@ def iteration_us(robot, sc, q_ref, method, kernel, backend, repeat, points, iter
     return best_of(run, repeat) / (len(idx) * iters) * 1e6
 
 
+def numba_startup_s() -> float:
+    """Seconds a fresh process spends before its first numba core call returns."""
+    import subprocess
+
+    code = (
+        "import time; t = time.perf_counter(); import numpy as np; from twa_pin import fast; "
+        "c = fast._numba_core(); p = np.zeros(fast.P_SIZE); "
+        "c(np.eye(6), np.eye(4), p, np.zeros(6), np.zeros(6), 1); "
+        "print(time.perf_counter() - t)"
+    )
+    best = math.inf
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           cwd=HERE.parent, check=True)  # fmt: skip
+        best = min(best, float(r.stdout.strip().splitlines()[-1]))
+    return best
+
+
 def pink_step_us(robot, sc, q_ref, repeat: int, points: int) -> dict | None:
     """pink's ``solve_ik`` per step [µs] on the same robot and task, or ``None``."""
     try:
@@ -319,7 +337,12 @@ def main(argv=None) -> int:
         row = ", ".join(f"{k} {v:.2f}" for k, v in per[method].items())
         print(f"  {method:10s} {row}")
     out["per_iteration_us"] = per
-    best_twa_key = min(per["twa"], key=per["twa"].get)
+    if "numba" in backends:
+        out["numba_startup_s"] = numba_startup_s()
+        print(f"  numba start-up in a fresh process (import + cached compile): "
+              f"{out['numba_startup_s']:.2f} s")  # fmt: skip
+    # the kernel follow_path uses here (kernel="auto"): numba when installed, else numpy
+    best_twa_key = "fast-numba" if "fast-numba" in per["twa"] else "fast-numpy"
     best_twa = per["twa"][best_twa_key]
     default_twa = per["twa"]["fast-numpy"]
 
@@ -425,17 +448,18 @@ def _ok(flag: bool) -> str:
 def target_lines(r: dict, best_key: str) -> list[str]:
     """One line per target: value, bound, met / MISSED."""
     out = [
-        f"twa iteration / Pinocchio floor = {r['twa_vs_floor']:.2f} (target ≤ "
-        f"{TARGETS['twa_vs_floor']:.0f}; default fast-numpy kernel): "
-        f"{_ok(r['twa_vs_floor'] <= TARGETS['twa_vs_floor'])}",
-        f"best twa kernel ({best_key}) / floor = {r['twa_best_vs_floor']:.2f}: "
+        f"twa iteration ({best_key}, the default kernel here) / Pinocchio floor = "
+        f"{r['twa_best_vs_floor']:.2f} (target ≤ {TARGETS['twa_vs_floor']:.0f}): "
         f"{_ok(r['twa_best_vs_floor'] <= TARGETS['twa_vs_floor'])}",
+        f"twa iteration (fast-numpy, the pure-numpy path without numba) / floor = "
+        f"{r['twa_vs_floor']:.2f}: {_ok(r['twa_vs_floor'] <= TARGETS['twa_vs_floor'])}",
     ]
     if r["pink_vs_twa"] is not None:
         out.append(
-            f"pink solve_ik step / twa iteration = {r['pink_vs_twa']:.1f} (target ≥ "
-            f"{TARGETS['pink_vs_twa']:.0f}; best kernel {r['pink_vs_twa_best']:.1f}): "
-            f"{_ok(r['pink_vs_twa'] >= TARGETS['pink_vs_twa'])}"
+            f"pink solve_ik step / twa iteration ({best_key}) = {r['pink_vs_twa_best']:.1f} "
+            f"(target ≥ {TARGETS['pink_vs_twa']:.0f}): "
+            f"{_ok(r['pink_vs_twa_best'] >= TARGETS['pink_vs_twa'])}; with fast-numpy "
+            f"{r['pink_vs_twa']:.1f}: {_ok(r['pink_vs_twa'] >= TARGETS['pink_vs_twa'])}"
         )
     else:
         out.append("pink solve_ik: not measured (pink not installed)")
@@ -487,6 +511,9 @@ def markdown(out: dict, lines: list[str]) -> str:
     for method, row in out["per_iteration_us"].items():
         for kern, v in row.items():
             md.append(f"| {method} | {kern} | {v:.2f} | {v / fl:.1f} |")
+    if out.get("numba_startup_s") is not None:
+        md += ["", f"numba start-up in a fresh process (import + cached compile): "
+                   f"{out['numba_startup_s']:.2f} s."]  # fmt: skip
     if out.get("pink"):
         pk = out["pink"]
         md += [

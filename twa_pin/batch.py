@@ -234,7 +234,10 @@ class BatchResult(NamedTuple):
 
 
 def _table(rows: list[dict]):
-    import pandas as pd
+    try:
+        import pandas as pd
+    except ImportError:
+        raise InputError("batch tables need pandas (pip install pandas)") from None
 
     extra = []
     for r in rows:
