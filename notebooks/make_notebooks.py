@@ -170,6 +170,96 @@ plots.plot_sub_displacements(runs["eq. 4.9 (θ_Ts pull)"])
 """),
 ]
 
+BEYOND = [
+    md("""
+# Beyond the thesis
+
+The thesis's future work (§7.3, SPEC §5) in one notebook: the global planner over the free
+spin ψ and the redundancy map it lives on, the choice of the start posture, TWA on a 7-DOF
+Panda (intrinsic + functional redundancy) and on a UR5 (no spherical wrist), IWS on both, and
+a symmetric part in pick-and-place, where the free axis belongs to the part. Coarse samples
+keep it under a minute.
+"""),
+    code("""
+import math
+import numpy as np
+from IPython.display import Markdown
+from twa_pin.follow import follow_path
+from twa_pin.planner import plan_global
+from twa_pin.redundancy_map import plot_redundancy_map, redundancy_map
+from twa_pin.robot import load_robot
+from twa_pin.scenarios import get_scenario
+
+sc = get_scenario("m710_saddle_weld", spacing=0.02, turns=1)
+robot = load_robot(sc.robot, tool=sc.tool)
+path = sc.path
+twa = follow_path(robot, path, sc.q0, method="twa", w=sc.w)
+plan = plan_global(robot, path, psi_step=math.radians(15))
+for name, res in (("TWA", twa), ("global", plan.result)):
+    m = res.metrics()
+    print(f"{name:7s} within limits {m['within_limits']}  min distance to limits "
+          f"{m['min_distance_to_limits']:.3f} rad  max joint speed "
+          f"{math.degrees(m['max_joint_speed']):.1f} deg/s")
+print(plan.stats.nodes, "rungs,", plan.stats.psi_samples, "psi samples")
+"""),
+    md(
+        "The redundancy map: for every path point and spin ψ, the best distance to the joint "
+        "limits over the IK branches; the lines are the ψ that TWA and the global plan follow "
+        "(`twa-pin map … --with-twa --with-global` writes the same figure)."
+    ),
+    code("""
+rmap = redundancy_map(robot, path, psi_step=math.radians(15))
+plot_redundancy_map(rmap, {"TWA": twa, "global": plan.result}, field="limit_distance")
+"""),
+    md(
+        "Where to start (thesis §7.3): the 5-DOF IK seed search, the posture after one turn, "
+        "the global plan's start — each scored by the TWA trajectory it leads to "
+        "(`twa_pin.start_posture`, the ranking rule is in its docstring)."
+    ),
+    code("""
+from twa_pin.start_posture import compare_start_postures
+
+two_turns = get_scenario("m710_saddle_weld", spacing=0.02).full_path()
+cmp_ = compare_start_postures(robot, two_turns, w=sc.w, global_points=60,
+                              global_psi_step=math.radians(15))
+Markdown(cmp_.markdown())
+"""),
+    md(
+        "A 7-DOF Panda welds a circle with a tilted torch: TWA's generalised step adds the "
+        "null-space motion `(1 − J⁺J)h` of the intrinsic redundancy; the full-pose baselines "
+        "wind joint 7 up. The last row measures the self-motion actually used."
+    ),
+    code("""
+from twa_pin.examples_future import (methods_table, panda_weld_example, part_spin,
+                                     pick_and_place_example, ur5_weld_example)
+
+panda = panda_weld_example(points_per_turn=40)
+print("IWS (J⁺[0; e]) picks joints", panda.iws[0])
+Markdown(methods_table(panda))
+"""),
+    code("""
+ur5 = ur5_weld_example(points_per_turn=40)
+print("IWS (J⁺[0; e]) picks joints", ur5.iws[0])
+Markdown(methods_table(ur5))
+"""),
+    md(
+        "Pick-and-place of a cylinder held by its rim: the robot's TCP frame is the part "
+        "frame (`load_robot('panda', tool=part_tool_transform())`), so TWA's twist projector "
+        "leaves the spin about the **part** axis free. The full-pose baselines carry the part "
+        "without turning it and leave the joint limits."
+    ),
+    code("""
+pick = pick_and_place_example(points=61)
+for m in pick.runs:
+    print(f"{m:5s} part spin range {math.degrees(np.ptp(part_spin(pick, m))):6.1f} deg")
+Markdown(methods_table(pick))
+"""),
+    code("""
+from twa_pin import plots
+plots.plot_joints([r.result for r in pick.runs.values()], labels=list(pick.runs))
+"""),
+]
+
 
 def write(name: str, cells) -> Path:
     nb = new_notebook(cells=cells)
@@ -185,7 +275,12 @@ def write(name: str, cells) -> Path:
     return path
 
 
-NOTEBOOKS = {"quickstart.ipynb": QUICKSTART, "ch3_twa.ipynb": CH3, "ch4_singularities.ipynb": CH4}
+NOTEBOOKS = {
+    "quickstart.ipynb": QUICKSTART,
+    "ch3_twa.ipynb": CH3,
+    "ch4_singularities.ipynb": CH4,
+    "beyond_thesis.ipynb": BEYOND,
+}
 
 if __name__ == "__main__":
     for name, cells in NOTEBOOKS.items():
