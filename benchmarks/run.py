@@ -390,7 +390,7 @@ def main(argv=None) -> int:
         s3 = get_scenario("m710_saddle_weld", samples=n, turns=1)
         p3 = s3.path
         q3 = ref.q[0]
-        row = whole_path(robot, p3, s3, "twa", max(1, repeat // 2), q0=q3)
+        row = whole_path(robot, p3, s3, "twa", repeat, q0=q3)  # best of all: noisy machine
         row.update(peak_memory(robot, p3, s3, q3))
         sc_rows.append(row)
         print(f"  {row['points']:6d} points: {row['time_s']:.3f} s, "
