@@ -135,17 +135,13 @@ def _solve_inputs(args):
 
 def _write_run_record(out, robot, args, path) -> list[Path]:
     """``run.json`` and ``path.csv``: what ``twa-pin replay DIR`` needs to rebuild the run."""
-    from .output import atomic_write_text, write_json
+    from .output import write_json
     from .pathio import write_path_csv
 
     record = {"robot": args.robot or robot.name, "tool": robot.tool.tolist()}
     record.update({"flange": args.flange, "method": args.method})
-    files = [write_json(Path(out) / "run.json", record)]
-    tmp = Path(out) / ".path.csv.tmp"
-    write_path_csv(tmp, path)
-    files.append(atomic_write_text(Path(out) / "path.csv", tmp.read_text(encoding="utf-8")))
-    tmp.unlink()
-    return files
+    write_path_csv(Path(out) / "path.csv", path)  # atomic
+    return [write_json(Path(out) / "run.json", record), Path(out) / "path.csv"]
 
 
 def _write_outputs(out, robot, result, html: bool, extra=None, speed_limit=None) -> list[Path]:

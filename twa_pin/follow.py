@@ -15,9 +15,10 @@ At each path point ``k`` (desired TCP position ``p_d`` and tool axis ``e_d``):
 Stopping rule (SPEC §2): per point, iterate until the task error is below ``tol_pos`` [m]
 and ``tol_tilt`` [rad] — at least one step is taken so the redundant term acts at every point,
 as line 9 does — or until ``max_iter``. With ``fixed_iterations`` set, exactly that many
-steps per point (Table 3.2's mode). A point still off by more than ``fail_pos`` /
-``fail_tilt`` after ``max_iter`` is unreachable: :class:`twa_pin.errors.UnreachablePoint` is
-raised with the result up to that point.
+steps per point (Table 3.2's mode). The start posture ``q0`` is a seed: the first point is
+always solved to tolerance (up to ``FIRST_POINT_MAX_ITER`` iterations). A point still off by
+more than ``fail_pos`` / ``fail_tilt`` after ``max_iter`` is unreachable:
+:class:`twa_pin.errors.UnreachablePoint` is raised with the result up to that point.
 """
 
 from __future__ import annotations
@@ -57,6 +58,9 @@ from .solvers import (
 )
 from .toolpath import ToolPath
 
+#: Iteration budget of the first point, solved to tolerance from the start posture.
+FIRST_POINT_MAX_ITER = 300
+
 #: ``weights_fn(i, q, ps, w, k) -> (w, k)``: per-point weights (dynamic adaptation, ch. 6).
 WeightsFn = Callable[[int, np.ndarray, float, np.ndarray, np.ndarray], tuple]
 
@@ -69,6 +73,8 @@ class Settings:
         method: line-9 solver, one of :data:`twa_pin.solvers.METHODS`.
         task: Table 3.6 case for ``twa`` (``spin_free`` = 3-D position + 2-D orientation).
         w: joint-limit weights, scalar or ``(n,)`` [0.01, eq. 3.32].
+        q_ref: reference posture θ̄ of the joint-limit term ``(n,)`` [mid-range, eq. 3.10];
+            the PUMA example uses θ₀ of eq. 3.18 (eq. 3.17).
         k: singularity weights, scalar or ``(n,)``; 0 disables the term [0].
         omega_o: ω_ps threshold of the singularity term [5, §4.3.1].
         singularity_task: ``thesis`` (eq. 4.9: pull toward θ_Ts while ω_ps ≥ ω_o) or a
@@ -92,6 +98,7 @@ class Settings:
     method: str = "twa"
     task: str = "spin_free"
     w: ArrayLike | float | None = 0.01
+    q_ref: ArrayLike | None = None
     k: ArrayLike | float | None = 0.0
     omega_o: float = DEFAULT_OMEGA_O
     singularity_task: str = "thesis"
@@ -209,7 +216,8 @@ class _Follower:
         self.rotations = None if self.spin_free else path.rotations()
         self.latch = SingularityLatch(s.omega_o)
         self.theta_v = 0.0  # virtual joint angle about the tool axis [rad]
-        self.mid = robot.mid
+        self.first_point_from_seed = True
+        self.mid = robot.mid if s.q_ref is None else robot.check_q(s.q_ref, "q_ref")
         # Performance: the fused per-point kernel of twa_pin.fast (same maths, same results to
         # rounding, tests/test_fast.py) replaces solve_point where it applies; the loop below
         # stays the reference (Settings(kernel="reference")).
@@ -273,6 +281,9 @@ class _Follower:
         sing_any = False
         fixed = s.fixed_iterations
         cap = fixed if fixed is not None else s.max_iter
+        if i == 0 and self.first_point_from_seed:
+            # the start posture is a seed: the first point is solved to tolerance
+            fixed, cap = None, max(s.max_iter, FIRST_POINT_MAX_ITER)
         it = 0
         while True:
             pose, jac = tcp_kinematics(robot, q)
@@ -388,17 +399,22 @@ def follow_path(
             )
         w_used[i], k_used[i] = w_i, k_i
         rec = follower.solve_point(i, q, w_i, k_i)
-        if rec.pos_error > s.fail_pos or rec.tilt > s.fail_tilt or not np.all(np.isfinite(rec.q)):
+        off = rec.pos_error > s.fail_pos or rec.tilt > s.fail_tilt
+        # in fixed-iteration mode the residual error is the measurement (Table 3.2): only a
+        # non-finite posture stops the run; points left off are counted in the events
+        if (off and (s.fixed_iterations is None or i == 0)) or not np.all(np.isfinite(rec.q)):
             wall = time.perf_counter() - start
             partial = _assemble(robot, path, s, records, w_used, k_used, wall) if records else None
             if partial is not None:
                 partial = partial.truncated(len(records))
                 partial.events.append(f"stopped at point {i}: unreachable")
+            ps = indices_from_sigma(rec.sigma).ps
+            why = f" near a singularity (ω_ps = {ps:.3g})" if ps > 1e3 else ""
             raise UnreachablePoint(
                 i,
                 rec.pos_error,
                 f"path point {i} (t={path.t[i]:.6g} s, p={np.round(path.p[i], 6).tolist()} m) "
-                f"is not reached: {rec.pos_error:.3g} m and {rec.tilt:.3g} rad away after "
+                f"is not reached{why}: {rec.pos_error:.3g} m and {rec.tilt:.3g} rad away after "
                 f"{rec.iterations} iterations",
                 partial,
             )
@@ -431,7 +447,18 @@ def _assemble(robot, path, s: Settings, records, w_used, k_used, wall) -> Result
             f"{len(not_conv)} points stopped at max_iter={s.max_iter} above tolerance "
             f"(first: {not_conv[0]})"
         )
-    params = {k: v for k, v in asdict(s).items() if k not in ("w", "k")}
+    far = [
+        i
+        for i, r in enumerate(records)
+        if s.fixed_iterations is not None and (r.pos_error > s.fail_pos or r.tilt > s.fail_tilt)
+    ]
+    if far:
+        events.append(
+            f"{len(far)} points off by more than fail_pos/fail_tilt after "
+            f"{s.fixed_iterations} fixed iterations (first: {far[0]})"
+        )
+    params = {k: v for k, v in asdict(s).items() if k not in ("w", "k", "q_ref")}
+    params["q_ref"] = None if s.q_ref is None else np.asarray(s.q_ref, dtype=float).tolist()
     params["w"] = np.asarray(w_used[0]).tolist() if m else None
     params["k"] = np.asarray(k_used[0]).tolist() if m else None
     return Result(
