@@ -321,3 +321,19 @@ def test_subprocess_bad_input_prints_one_line_no_traceback(tmp_path):
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
     assert proc.stderr.startswith(f"twa-pin: error: {two_roots}: Pinocchio cannot build")
     assert "Two root links" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# --------------------------------------------------------------------------- demo
+
+
+def test_demo_writes_the_side_by_side_and_the_replay(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert cli.main(["demo", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "| metric | rmrc | twa | twa_adapted |" in text
+    assert "| within joint limits | NO | yes | yes |" in text  # rmrc winds joint 6 past 2π
+    for sub in ("rmrc", "twa", "twa_adapted"):
+        assert (out / sub / "metrics.json").is_file()  # plots are stubbed out in this file
+    assert (out / "twa" / "replay.html").stat().st_size > 100_000
+    assert (out / "twa_adapted" / "weights.json").is_file()
+    assert cli.main(["demo", "--out", str(out)]) == 0  # reruns into its own folder

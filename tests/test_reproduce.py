@@ -94,11 +94,10 @@ def test_committed_pages_reference_existing_figures():
 
 
 def test_cli_reproduce_missing_ch56_exits_2(tmp_path, capsys, monkeypatch):
-    import importlib.util
+    import sys
 
     from twa_pin.cli import main
 
-    if importlib.util.find_spec("twa_pin.reproduce_ch56") is not None:
-        pytest.skip("twa_pin.reproduce_ch56 exists")
+    monkeypatch.setitem(sys.modules, "twa_pin.reproduce_ch56", None)  # import fails
     assert main(["reproduce", "ch5", "--out", str(tmp_path)]) == 2
     assert "reproduce_ch56" in capsys.readouterr().err

@@ -230,29 +230,45 @@ def demo_table(rows: list[tuple[str, dict]]) -> str:
 
 
 def cmd_demo(args) -> int:
+    """The thesis's M-710iC/50 saddle weld: RMRC, TWA and TWA with self-adapted weights."""
+    from .adapt.self_adaptation import self_adapt
+    from .adapt.task import AdaptTask, subsample
     from .follow import follow_path
-    from .output import atomic_write_text, prepare_out_dir
+    from .output import atomic_write_text, prepare_out_dir, write_json
     from .robot import load_robot
     from .scenarios import get_scenario
 
-    out = prepare_out_dir(args.out, args.force)
+    out = prepare_out_dir(args.out, force=True)  # the demo refreshes its own folder
     sc = get_scenario("m710_saddle_weld")
     robot = load_robot(sc.robot, tool=sc.tool)
     full = sc.full_path()
     _say(f"twa-pin demo: {sc.robot}, saddle weld, {len(full)} points, {full.duration:.0f} s")
+    k0 = 0.01 if sc.k is None else sc.k
+    # Algorithm 4.1 on every 5th point of the path, then the adapted weights on all of it
+    adapted = self_adapt(
+        AdaptTask(robot, subsample(sc.path, 5, sc.turns), sc.q0, sc.w, k0), progress=False
+    )
+    runs = {
+        "rmrc": dict(method="rmrc"),
+        "twa": dict(method="twa", w=sc.w),
+        "twa_adapted": dict(method="twa", w=adapted.w, k=adapted.k),
+    }
     rows = []
-    results = {}
-    for method in ("rmrc", "twa"):
-        res = follow_path(robot, full, sc.q0, method=method, w=sc.w)
-        results[method] = res
-        rows.append((method, res.metrics()))
-        sub = out / method
+    for label, opts in runs.items():
+        res = follow_path(robot, full, sc.q0, **opts)
+        rows.append((label, res.metrics()))
+        sub = out / label
         sub.mkdir(exist_ok=True)
-        _write_outputs(sub, robot, res, html=(method == "twa"))
+        _write_outputs(sub, robot, res, html=(label == "twa"))
+    write_json(
+        out / "twa_adapted" / "weights.json",
+        {"w": adapted.w.tolist(), "k": adapted.k.tolist(), "search": adapted.message},
+    )
     table = demo_table(rows)
     _say(table)
+    _say(f"self-adaptation: {adapted.message}; w = {adapted.w.tolist()}, k = {adapted.k.tolist()}")
     atomic_write_text(out / "summary.md", f"# twa-pin demo: {sc.name}\n\n{table}\n")
-    _say(f"wrote results, plots and twa/replay.html to {out.resolve()}")
+    _say(f"wrote results, plots and the replay {out.resolve() / 'twa' / 'replay.html'}")
     return 0
 
 
@@ -303,7 +319,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_solve)
     p = sub.add_parser("demo", help="the M-710iC/50 saddle weld: RMRC vs TWA")
     p.add_argument("--out", default="twa_pin_demo", help="output folder [twa_pin_demo]")
-    p.add_argument("--force", action="store_true", default=True, help=argparse.SUPPRESS)
     p.set_defaults(func=cmd_demo)
     for name in PLUGIN_COMMANDS:
         try:
