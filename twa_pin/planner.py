@@ -655,46 +655,24 @@ def trajectory_result(
     ``R_path·Rz(ψ)`` for the orientation error of eq. (3.22); otherwise the reached spin is
     taken as desired (the error is then the tilt only).
     """
-    n_pts = len(path)
-    rot = path.rotations()
-    tcp, axis = np.zeros((n_pts, 3)), np.zeros((n_pts, 3))
-    mom, cond, ps = np.zeros(n_pts), np.zeros(n_pts), np.zeros(n_pts)
-    orient = np.zeros(n_pts)
-    for k in range(n_pts):
-        pose, jac = tcp_kinematics(robot, q[k])
-        tcp[k], axis[k] = pose.translation, pose.rotation[:, 2]
-        idx = singularity_indices(jac)
-        mom[k], cond[k], ps[k] = idx.mom, idx.cond, idx.ps
-        if psi is not None:
+    from .evaluate import evaluate_trajectory
+
+    result = evaluate_trajectory(robot, path, q, method, params=params)
+    if psi is not None:
+        rot = path.rotations()
+        orient = np.zeros(len(path))
+        for k in range(len(path)):
+            pose_rot = _tcp_rotation(robot, result.q[k])
             desired = rot[k] @ pin.exp3(np.array([0.0, 0.0, psi[k]]))
-            v = _vect(pose.rotation.T @ desired)
+            v = _vect(pose_rot.T @ desired)
             orient[k] = float(np.hypot(v[0], v[1]))
-    pos_error = np.linalg.norm(path.p - tcp, axis=1)
-    tilt = np.arctan2(np.linalg.norm(np.cross(axis, path.e), axis=1), np.sum(axis * path.e, axis=1))
-    if psi is None:
-        orient = tilt.copy()
-    return Result(
-        robot=robot.name,
-        method=method,
-        path=path,
-        t=path.t.copy(),
-        q=np.asarray(q, dtype=float).copy(),
-        iterations=np.zeros(n_pts, dtype=int),
-        pos_error=pos_error,
-        tilt_error=tilt,
-        orient_error=orient,
-        mom=mom,
-        cond=cond,
-        ps=ps,
-        sub_norms=np.zeros((n_pts, 3)),
-        tcp=tcp,
-        axis=axis,
-        lower=robot.lower.copy(),
-        upper=robot.upper.copy(),
-        damped=np.zeros(n_pts, dtype=bool),
-        singular_active=np.zeros(n_pts, dtype=bool),
-        params=dict(params or {}),
-    )
+        result.orient_error = orient
+    return result
+
+
+def _tcp_rotation(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Rotation of the TCP frame in the base frame at ``q``, ``(3, 3)``."""
+    return np.array(tcp_kinematics(robot, q)[0].rotation)
 
 
 def _vect(m: np.ndarray) -> np.ndarray:
