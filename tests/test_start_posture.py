@@ -137,3 +137,13 @@ def test_start_posture_strategies_and_cli_hook(tilted):
     assert np.allclose(q, q_seed)
     q_best = resolve_start(parser.parse_args([]), robot, one, None, {"method": "twa"})
     assert _reaches(robot, q_best, one, tol=1e-6)
+
+
+def test_global_start_out_of_reach_is_an_unreachable_point(tilted):
+    from twa_pin.errors import UnreachablePoint
+
+    robot, _, _ = tilted
+    t = np.arange(4.0)
+    far = ToolPath(t, np.c_[10 + 0.01 * t, t * 0, t * 0], np.tile([0, 0, -1.0], (4, 1)))
+    with pytest.raises(UnreachablePoint):
+        start_posture(robot, far, "global")

@@ -284,7 +284,12 @@ def global_start(
 
     stop = first_return(path)
     sub = _sub_path(path, len(path) - 1 if stop is None else stop, global_points)
-    plan = plan_global(robot, sub, psi_step=global_psi_step, v_max=v_max)
+    try:
+        plan = plan_global(robot, sub, psi_step=global_psi_step, v_max=v_max)
+    except ValueError as exc:  # planner.py: a ladder whose first layer is empty
+        raise UnreachablePoint(
+            0, math.inf, f"the global planner finds no IK solution within limits ({exc})"
+        ) from exc
     return plan.result.q[0].copy()
 
 
