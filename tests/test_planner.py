@@ -195,3 +195,17 @@ def test_planner_numeric_ik_on_ur5():
     assert plan.result.pos_error.max() < 1e-9
     assert plan.result.tilt_error.max() < 1e-9
     assert plan.result.within_limits()
+
+
+def test_first_point_out_of_reach_is_unreachable_point():
+    from twa_pin.errors import UnreachablePoint
+    from twa_pin.robot import load_robot
+    from twa_pin.toolpath import ToolPath
+
+    robot = load_robot("fanuc_m16ib")
+    far = ToolPath(
+        np.linspace(0, 1, 4), np.tile([5.0, 0, 0.3], (4, 1)), np.tile([0, 0, -1.0], (4, 1))
+    )
+    with pytest.raises(UnreachablePoint) as info:
+        plan_global(robot, far)
+    assert info.value.index == 0 and "no IK solution" in str(info.value)

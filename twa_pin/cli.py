@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, TwaPinError, UnreachablePoint
+from .start_posture import add_start_option, resolve_start
 
 EXIT_BAD_INPUT = 2
 EXIT_UNREACHABLE = 3
@@ -166,6 +167,7 @@ def cmd_solve(args) -> int:
     from .output import prepare_out_dir
 
     robot, path, q0, overrides = _solve_inputs(args)
+    q0 = resolve_start(args, robot, path, q0, overrides)  # --start (thesis §7.3)
     speed_limit = None
     if getattr(args, "speed_limit", None) is not None:
         speed_limit = _floats(args.speed_limit, "--speed-limit", robot.n)
@@ -308,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_urdf)
     p = sub.add_parser("solve", help="solve a tool path")
     _add_solve_options(p)
+    add_start_option(p)
     p.add_argument("--html", action="store_true", help="also write replay.html")
     p.add_argument(
         "--speed-limit",

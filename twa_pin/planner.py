@@ -607,6 +607,9 @@ def plan_global(
         singularity_weight=singularity_weight,
         singularity_index=singularity_index,
     )
+    for k, layer in enumerate(ladder.q):
+        if len(layer) == 0:
+            raise _unreachable(k, "no IK solution within the joint limits at any spin ψ")
     t_search = time.perf_counter()
     sol = ladder_search(ladder.q, ladder.penalty, bounds, weights=weights, norm=norm, chunk=chunk)
     search_time = time.perf_counter() - t_search
