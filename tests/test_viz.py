@@ -309,7 +309,19 @@ def wait_for(driver, script: str, timeout: float = 30.0):
     raise AssertionError(f"timed out waiting for: {script}")
 
 
-def test_browser_shows_the_robot(chromium, m710, result, tmp_path):
+@pytest.fixture(scope="module")
+def weld():
+    """The thesis's saddle weld solved by TWA (one turn, 1 cm sampling): the real thing."""
+    from twa_pin.follow import follow_path
+    from twa_pin.scenarios import get_scenario
+
+    sc = get_scenario("m710_saddle_weld", spacing=0.01)
+    robot = load_robot(sc.robot, tool=sc.tool)
+    return robot, follow_path(robot, sc.path, sc.q0, method="twa", w=sc.w)
+
+
+def test_browser_shows_the_robot(chromium, weld, tmp_path):
+    m710, result = weld
     page = export_html(m710, result, tmp_path / "replay.html", play=False)
     chromium.get(page.as_uri())
     wait_for(chromium, "return !!window.twaPinReady && !!document.querySelector('canvas')")
@@ -340,7 +352,7 @@ def test_browser_shows_the_robot(chromium, m710, result, tmp_path):
     animation = chromium.execute_script(
         "var a = viewer.animator; return [a.actions.length, a.actions[0]._clip.duration];"
     )
-    assert animation[0] == 6 and animation[1] == pytest.approx(result.t[-1], abs=1e-6)
+    assert animation[0] == 6 and animation[1] == pytest.approx(result.t[-1], rel=1e-6)  # float32
     read = (
         "return viewer.scene_tree.find(['meshcat','twa_pin','robot','joint_1'])"
         ".object.quaternion.toArray();"
