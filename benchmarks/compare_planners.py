@@ -31,13 +31,12 @@ from pathlib import Path
 
 import numpy as np
 
-from twa_pin.adapt.task import robot_with_limits, subsample
+from twa_pin.adapt.task import subsample
 from twa_pin.errors import UnreachablePoint
 from twa_pin.evaluate import evaluate_trajectory
 from twa_pin.follow import follow_path
 from twa_pin.planner import plan_global
 from twa_pin.posture import initial_posture
-from twa_pin.robot import load_robot
 from twa_pin.scenarios import get_scenario
 
 SCENARIOS = ("m710_saddle_weld", "m16_sphere_milling")
@@ -49,7 +48,7 @@ PINK_TOL = 1e-7
 
 def _setup(name: str):
     sc = get_scenario(name)
-    robot = robot_with_limits(load_robot(sc.robot, tool=sc.tool), sc.joint_limits)
+    robot = sc.make_robot()
     overrides = {}
     if sc.w is not None:
         overrides["w"] = sc.w

@@ -252,8 +252,8 @@ def whole_path(robot, path, sc, method, repeat, q0=None, **kw) -> dict:
     res = {}
 
     def run():
-        res["r"] = follow_path(robot, path, sc.q0 if q0 is None else q0, method=method,
-                               w=sc.w, **kw)  # fmt: skip
+        opts = {**sc.follow_options(), **kw}
+        res["r"] = follow_path(robot, path, sc.q0 if q0 is None else q0, method=method, **opts)
 
     t = best_of(run, repeat)
     r = res["r"]

@@ -112,12 +112,11 @@ def _solve_inputs(args):
     tool = args.tool if args.tool is not None else (scenario.tool if scenario else None)
     robot = load_robot(robot_name, tool=tool, flange=args.flange)
     overrides = {"method": args.method}
+    if scenario is not None and args.robot is None:
+        robot = robot.with_limits(scenario.joint_limits)
+        overrides.update(scenario.follow_options())
     if args.w is not None:
         overrides["w"] = _floats(args.w, "--w", robot.n)
-    elif scenario is not None and scenario.w is not None:
-        overrides["w"] = scenario.w
-    if scenario is not None and getattr(scenario, "q_ref", None) is not None:
-        overrides["q_ref"] = scenario.q_ref
     if args.k is not None:
         overrides["k"] = _floats(args.k, "--k", robot.n)
     if args.max_iter is not None:

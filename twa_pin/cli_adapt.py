@@ -47,7 +47,7 @@ def register(subparsers) -> None:
 
 def _task(args):
     """The :class:`~twa_pin.adapt.task.AdaptTask` of the command line."""
-    from .adapt.task import AdaptTask, robot_with_limits, subsample
+    from .adapt.task import AdaptTask, subsample
     from .cli import _solve_inputs
 
     robot, path, q0, overrides = _solve_inputs(args)
@@ -55,8 +55,7 @@ def _task(args):
     if args.scenario:
         from .scenarios import get_scenario
 
-        sc = get_scenario(args.scenario)
-        robot = robot_with_limits(robot, sc.joint_limits)
+        sc = get_scenario(args.scenario)  # its joint limits are applied by _solve_inputs
         turns = sc.turns if turns is None else turns
     if args.stride < 1 or (turns is not None and turns < 1):
         raise InputError("--stride and --turns must be >= 1")

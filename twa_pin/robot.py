@@ -193,6 +193,24 @@ class Robot:
             raise InputError(f"{what} is not finite: {arr.tolist()}")
         return arr
 
+    def with_limits(self, limits: dict[int, tuple[float, float]] | None) -> Robot:
+        """A copy whose joint limits are overridden by ``{joint 1..n: (min, max)}`` [rad]
+        (a scenario's task-specific limits, e.g. §5.4.1's joint 4); ``None``: ``self``.
+
+        Raises:
+            InputError: a joint number outside ``1..n`` or ``min >= max``.
+        """
+        if not limits:
+            return self
+        out = self.with_tool(self.tool)
+        for j, (lo, hi) in limits.items():
+            if not 1 <= int(j) <= out.n or not lo < hi:
+                raise InputError(f"joint limit override {j}: ({lo}, {hi}) is not valid")
+            out.lower[int(j) - 1], out.upper[int(j) - 1] = float(lo), float(hi)
+        out.model.lowerPositionLimit = out.lower.copy()
+        out.model.upperPositionLimit = out.upper.copy()
+        return out
+
     def with_tool(self, tool) -> Robot:
         """A copy of this robot with another tool (new model, data and ``tcp`` frame)."""
         model = self.model.copy()

@@ -110,6 +110,18 @@ class Scenario:
     joint_limits: dict[int, tuple[float, float]] | None = field(default=None)
     q_ref: np.ndarray | None = field(default=None)
 
+    def make_robot(self):
+        """The scenario's robot with its tool and joint-limit overrides (a new model)."""
+        from .robot import load_robot
+
+        return load_robot(self.robot, tool=self.tool).with_limits(self.joint_limits)
+
+    def follow_options(self) -> dict:
+        """The :func:`twa_pin.follow.follow_path` overrides the scenario prescribes
+        (``w``, ``q_ref``, ``k`` where given)."""
+        opts = {"w": self.w, "q_ref": self.q_ref, "k": self.k}
+        return {key: v for key, v in opts.items() if v is not None}
+
     def full_path(self) -> ToolPath:
         """The path run ``turns`` times back to back (:meth:`ToolPath.repeated`)."""
         return self.path.repeated(self.turns) if self.turns > 1 else self.path

@@ -474,12 +474,10 @@ REPORT_SCENARIOS = (
 def scenario_comparison(name: str, **scenario_params) -> StartComparison:
     """:func:`compare_start_postures` on a thesis scenario (read at run time): its robot, tool,
     joint-limit overrides, ``w`` and ``q_ref``, all its turns, its ``q0`` as ``given``."""
-    from .adapt.task import robot_with_limits
-    from .robot import load_robot
     from .scenarios import get_scenario
 
     sc = get_scenario(name, **scenario_params)
-    robot = robot_with_limits(load_robot(sc.robot, tool=sc.tool), sc.joint_limits)
+    robot = sc.make_robot()
     overrides = {}
     if sc.w is not None:
         overrides["w"] = sc.w

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from ..errors import InputError
 from ..follow import Settings, follow_path
 from ..result import Result
-from ..robot import Robot, load_robot
+from ..robot import Robot
 from ..secondary import as_weights
 from ..toolpath import ToolPath
 
@@ -40,18 +40,8 @@ def subsample(path: ToolPath, stride: int = 1, turns: int = 1) -> ToolPath:
 
 
 def robot_with_limits(robot: Robot, limits: dict[int, tuple[float, float]] | None) -> Robot:
-    """A copy of ``robot`` whose joint limits are overridden by ``{joint 1..n: (min, max)}``
-    [rad] (a scenario's :attr:`~twa_pin.scenarios.Scenario.joint_limits`); ``None``: as is."""
-    if not limits:
-        return robot
-    out = robot.with_tool(robot.tool)
-    for j, (lo, hi) in limits.items():
-        if not 1 <= int(j) <= out.n or not lo < hi:
-            raise InputError(f"joint limit override {j}: ({lo}, {hi}) is not valid")
-        out.lower[int(j) - 1], out.upper[int(j) - 1] = float(lo), float(hi)
-    out.model.lowerPositionLimit = out.lower.copy()
-    out.model.upperPositionLimit = out.upper.copy()
-    return out
+    """:meth:`twa_pin.robot.Robot.with_limits` (kept under this name for the adapt API)."""
+    return robot.with_limits(limits)
 
 
 @dataclass
@@ -119,7 +109,7 @@ def scenario_task(
     from ..scenarios import get_scenario
 
     sc = get_scenario(name)
-    robot = robot_with_limits(load_robot(sc.robot, tool=sc.tool), sc.joint_limits)
+    robot = sc.make_robot()
     path = subsample(sc.path, stride, sc.turns if turns is None else turns)
     w0 = 0.01 if sc.w is None else sc.w
     k0 = 0.01 if sc.k is None else sc.k
