@@ -275,10 +275,83 @@ def write(name: str, cells) -> Path:
     return path
 
 
+CH5 = [
+    md("""
+# Chapter 5 — self-adaptation of the weights
+
+Algorithm 4.1: identify the two most sensitive weights (IWS, §5.3.2), score a trajectory
+(JTPEA, Fig. 5.1) and search the two weights by the 2-D direct search of §5.3.4 (LSM).
+"""),
+    code("""
+import numpy as np
+from twa_pin.adapt import jtpea, lsm
+from twa_pin.adapt.iws import iws
+from twa_pin.adapt.self_adaptation import self_adapt
+from twa_pin.adapt.task import scenario_task
+
+# IWS: the angle between the tool axis and e6 decides which joints matter (three cases)
+for name in ("m710_rectangle_perp", "m710_saddle_weld", "m16_tilted_tool"):
+    task, sc = scenario_task(name, stride=20, turns=1)
+    rep = iws(task.robot)
+    angle = np.degrees(rep.angle)
+    print(f"{name:20s} {rep.case:13s} angle {angle:5.1f} deg -> joints {rep.joints}")
+"""),
+    md("LSM on a known convex function: it must land on the minimum."),
+    code("""
+res = lsm.line_search_2d(lambda x: (x[0] - 0.3) ** 2 + 2 * (x[1] - 0.1) ** 2, [0.05, 0.05])
+print(res.x, res.stopped, res.evals, "evaluations")
+"""),
+    md("Algorithm 4.1 end to end on the M-16iB with the tilted tool (every 10th point)."),
+    code("""
+task, sc = scenario_task("m16_tilted_tool", stride=10, turns=1)
+adapted = self_adapt(task, progress=False)
+print(adapted.message)
+print("w =", np.round(adapted.w, 4), " k =", np.round(adapted.k, 4))
+print("JTPEA initial:", jtpea.evaluate(adapted.initial) if adapted.initial else None)
+print("JTPEA adapted:", adapted.score)
+print(adapted.trials_csv().splitlines()[0])
+"""),
+]
+
+CH6 = [
+    md("""
+# Chapter 6 — dynamic adaptation of the weights
+
+The weights follow the posture along the path: δ, the distance to the nearer limit
+(eq. 6.1), and β, the angle between each joint axis and the tool axis (eq. 6.2), feed the
+adapting functions of eqs 6.9–6.12, which give w and k at every point (eqs 6.7–6.8).
+"""),
+    code("""
+import numpy as np
+from twa_pin.adapt import dynamic
+from twa_pin.adapt.task import scenario_task
+from twa_pin import plots
+
+task, sc = scenario_task("m710_tool60", stride=8, turns=1)
+task.ready()
+print(sc.description[:300], "...")
+lower, upper = task.robot.lower, task.robot.upper
+print("δ at the start posture:", np.round(dynamic.delta_distances(task.q0, lower, upper), 3))
+"""),
+    code("""
+out = dynamic.dynamic_adapt(task, max_rounds=2)
+print(out.message)
+res = out.result
+print("w along the path: min", res.weights.min(), "max", res.weights.max())
+assert np.all(np.isfinite(res.weights)) and np.all(res.weights >= 0)
+"""),
+    code("""
+plots.plot_sub_displacements(res)
+"""),
+]
+
+
 NOTEBOOKS = {
     "quickstart.ipynb": QUICKSTART,
     "ch3_twa.ipynb": CH3,
     "ch4_singularities.ipynb": CH4,
+    "ch5_self_adaptation.ipynb": CH5,
+    "ch6_dynamic_adaptation.ipynb": CH6,
     "beyond_thesis.ipynb": BEYOND,
 }
 

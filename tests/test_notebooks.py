@@ -16,7 +16,8 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 def test_there_are_notebooks_for_the_quickstart_and_chapters():
     names = {p.stem for p in NOTEBOOKS}
     assert "quickstart" in names
-    assert any(n.startswith("ch3") for n in names) and any(n.startswith("ch4") for n in names)
+    for chapter in ("ch3", "ch4", "ch5", "ch6"):
+        assert any(n.startswith(chapter) for n in names), chapter
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
