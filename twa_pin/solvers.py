@@ -164,7 +164,16 @@ def gpm_step(
 
     For a 6-joint arm the null space is empty and this reduces to RMRC.
     """
-    x, damped = pinv_apply(jac, np.column_stack([t, jac @ h_j, jac @ h_s]), damping)
+    return _projected_gradient(jac, t, h_j, h_s, lambda rhs: pinv_apply(jac, rhs, damping))
+
+
+def _projected_gradient(jac, t, h_j, h_s, apply_pinv) -> Step:
+    """``J⁺ t + (1 − J⁺J) h_J + (1 − J⁺J) h_S`` (eq. 2.25) as the three parts of a Step.
+
+    ``(1 − J⁺J) h = h − J⁺ (J h)``, so one application of ``J⁺`` to the stacked right-hand
+    sides ``[t, J h_J, J h_S]`` gives all three; ``apply_pinv(rhs) -> (J⁺ rhs, damped)``.
+    """
+    x, damped = apply_pinv(np.column_stack([t, jac @ h_j, jac @ h_s]))
     parts = np.column_stack([x[:, 0], h_j - x[:, 1], h_s - x[:, 2]])
     return Step(parts.sum(axis=1), np.linalg.norm(parts, axis=0), damped)
 
@@ -192,11 +201,8 @@ def augmented_step(
     virtual joint's displacement.
     """
     jv = virtual_jacobian(jac, e)
-    zero = np.zeros(1)
-    hv_j, hv_s = np.concatenate([h_j, zero]), np.concatenate([h_s, zero])
-    x, damped = pinv_apply(jv, np.column_stack([t, jv @ hv_j, jv @ hv_s]), damping)
-    parts = np.column_stack([x[:, 0], hv_j - x[:, 1], hv_s - x[:, 2]])
-    return Step(parts.sum(axis=1), np.linalg.norm(parts, axis=0), damped)
+    hv_j, hv_s = np.append(h_j, 0.0), np.append(h_s, 0.0)
+    return _projected_gradient(jv, t, hv_j, hv_s, lambda rhs: pinv_apply(jv, rhs, damping))
 
 
 def householder_step(
@@ -214,19 +220,16 @@ def householder_step(
     Falls back to the damped solution when ``U`` is singular.
     """
     jv = virtual_jacobian(jac, e)
-    zero = np.zeros(1)
-    hv_j, hv_s = np.concatenate([h_j, zero]), np.concatenate([h_s, zero])
     q_mat, u = np.linalg.qr(jv.T)  # jv.T = Q U, Q (n+1, 6) with orthonormal columns
-    rhs = np.column_stack([t, jv @ hv_j, jv @ hv_s])
     diag = np.abs(np.diag(u))
-    if diag.min() < damping.eps * max(diag.max(), 1.0):
-        x = damped_pinv_apply(jv, rhs, damping)
-        damped = True
-    else:
-        x = q_mat @ np.linalg.solve(u.T, rhs)
-        damped = False
-    parts = np.column_stack([x[:, 0], hv_j - x[:, 1], hv_s - x[:, 2]])
-    return Step(parts.sum(axis=1), np.linalg.norm(parts, axis=0), damped)
+    singular = diag.min() < damping.eps * max(diag.max(), 1.0)
+
+    def apply_pinv(rhs):
+        if singular:
+            return damped_pinv_apply(jv, rhs, damping), True
+        return q_mat @ np.linalg.solve(u.T, rhs), False
+
+    return _projected_gradient(jv, t, np.append(h_j, 0.0), np.append(h_s, 0.0), apply_pinv)
 
 
 def check_method(method: str) -> str:
