@@ -53,18 +53,13 @@ def m710():
     return load_robot("fanuc_m710ic50", tool=tool)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=720)
-    ap.add_argument("--psi-step", type=float, default=5.0, help="[deg]")
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--ref-layers", type=int, default=6)
-    args = ap.parse_args(argv)
-    robot, path = m710(), saddle_like_weld(args.points)
-    step = math.radians(args.psi_step)
+def measure(points: int = 720, psi_step_deg: float = 5.0, repeat: int = 3, ref_layers: int = 6):
+    """All the planner figures of this benchmark as a dict (seconds, bytes), printing them."""
+    robot, path = m710(), saddle_like_weld(points)
+    step = math.radians(psi_step_deg)
 
     times, plan = [], None
-    for _ in range(args.repeat):
+    for _ in range(repeat):
         t0 = time.perf_counter()
         plan = plan_global(robot, path, psi_step=step)
         times.append(time.perf_counter() - t0)
@@ -77,7 +72,7 @@ def main(argv=None):
         f"{st.feasible_layers} feasible layers"
     )
     print(
-        f"planner (IK + DP + result), best of {args.repeat}: {min(times):.2f} s "
+        f"planner (IK + DP + result), best of {repeat}: {min(times):.2f} s "
         f"(median {statistics.median(times):.2f} s; last run: IK {st.ik_time:.2f} s, "
         f"search {st.search_time:.2f} s)"
     )
@@ -91,12 +86,12 @@ def main(argv=None):
     ladder = build_ladder(robot, path, psi_step=step)
     bounds = step_bounds(robot, path, None)
     fast = []
-    for _ in range(args.repeat):
+    for _ in range(repeat):
         t0 = time.perf_counter()
         sol = ladder_search(ladder.q, ladder.penalty, bounds)
         fast.append(time.perf_counter() - t0)
     fast_t = min(fast)
-    m = args.ref_layers
+    m = ref_layers
     t0 = time.perf_counter()
     ladder_search_reference(ladder.q[:m], ladder.penalty[:m], bounds[: m - 1])
     ref_sub = time.perf_counter() - t0
@@ -104,7 +99,7 @@ def main(argv=None):
     pairs_sub = float(np.sum(sizes[: m - 1] * sizes[1:m]))
     pairs_all = float(np.sum(sizes[:-1] * sizes[1:]))
     ref_t = ref_sub * pairs_all / pairs_sub
-    print(f"fast ladder search alone, best of {args.repeat}: {fast_t:.2f} s (cost {sol.cost:.4f})")
+    print(f"fast ladder search alone, best of {repeat}: {fast_t:.2f} s (cost {sol.cost:.4f})")
     print(
         f"reference ladder search: {ref_sub:.2f} s on the first {m} layers "
         f"({pairs_sub:.3g} candidate edges); extrapolated linearly to all "
@@ -120,6 +115,33 @@ def main(argv=None):
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     print(f"peak memory of one planner run (tracemalloc): {peak / 2**20:.0f} MiB")
+    return {
+        "points": int(st.points),
+        "psi_samples": int(st.psi_samples),
+        "rungs": int(st.nodes),
+        "planner_best_s": min(times),
+        "planner_median_s": statistics.median(times),
+        "ik_s": float(st.ik_time),
+        "search_s": float(st.search_time),
+        "fast_search_best_s": fast_t,
+        "reference_measured_layers": m,
+        "reference_measured_s": ref_sub,
+        "reference_extrapolated_s": ref_t,
+        "reference_vs_planner": ref_t / min(times),
+        "reference_vs_fast_search": ref_t / fast_t,
+        "peak_bytes": int(peak),
+        "within_limits": bool(res.within_limits()),
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=720)
+    ap.add_argument("--psi-step", type=float, default=5.0, help="[deg]")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--ref-layers", type=int, default=6)
+    args = ap.parse_args(argv)
+    measure(args.points, args.psi_step, args.repeat, args.ref_layers)
 
 
 if __name__ == "__main__":

@@ -375,7 +375,7 @@ def main(argv=None) -> int:
                 if "error" not in row else row["error"]))  # fmt: skip
     for method in ("twa", "rmrc", "augmented"):
         for kern in ("auto", "reference"):
-            row = whole_path(robot, path, sc, method, repeat, kernel=kern)
+            row = whole_path(robot, path, sc, method, repeat, kernel=kern, k=0.0)
             wp[f"m710_saddle_weld(k=0)/{method}/{kern}"] = row
             print(f"  saddle weld k=0 {method:9s} {kern:9s} {row['points']} pts "
                   f"{row['time_s']:.3f} s (loop {row['loop_s']:.3f} s, "
@@ -403,21 +403,12 @@ def main(argv=None) -> int:
     scaling = by_n[n_big]["time_s"] / by_n[n_small]["time_s"]
     mem_ratio = by_n[n_big]["bytes_per_point"] / by_n[n_small]["bytes_per_point"]
 
-    # ---- planner
-    try:
-        from twa_pin import planner
-    except ImportError:
-        planner = None
-    bench = getattr(planner, "benchmark", None) if planner is not None else None
-    if callable(bench):
-        out["planner"] = bench()
-        print(f"\n== planner ==\n  {out['planner']}")
-    else:
-        note = ("planner rows left out: twa_pin/planner.py "
-                + ("has no benchmark() function (see benchmarks/bench_planner.py)"
-                   if planner is not None else "does not exist"))  # fmt: skip
-        out["notes"].append(note)
-        print(f"\n{note}")
+    # ---- planner (benchmarks/bench_planner.py, same process, same run)
+    print("\n== global planner, 720 points x 72 psi samples (IK included) ==")
+    sys.path.insert(0, str(HERE))
+    import bench_planner
+
+    out["planner"] = bench_planner.measure(repeat=2 if args.quick else 3)
 
     # ---- targets
     ratios = {
@@ -429,6 +420,8 @@ def main(argv=None) -> int:
         "scaling": scaling,
         "scaling_points": [n_small, n_big],
         "memory_per_point_ratio": mem_ratio,
+        "planner_s": out["planner"]["planner_best_s"],
+        "planner_vs_reference": out["planner"]["reference_vs_planner"],
     }
     out["ratios"] = ratios
     print("\n== targets (ratios measured in this run) ==")
@@ -472,6 +465,11 @@ def target_lines(r: dict, best_key: str) -> list[str]:
         f"memory per point, {r['scaling_points'][1]} vs {r['scaling_points'][0]} points = "
         f"{r['memory_per_point_ratio']:.2f}× (bounded: ≤ 1.5×): "
         f"{_ok(r['memory_per_point_ratio'] <= 1.5)}",
+        f"global planner, 720 points × 72 ψ samples, IK included: {r['planner_s']:.2f} s "
+        f"(target ≤ 3 s): {_ok(r['planner_s'] <= 3.0)}",
+        f"reference ladder search (extrapolated from its first layers) / global planner = "
+        f"{r['planner_vs_reference']:.0f}× (target ≥ 10): "
+        f"{_ok(r['planner_vs_reference'] >= 10)}",
     ]
     return out
 
@@ -537,6 +535,28 @@ def markdown(out: dict, lines: list[str]) -> str:
     for row in out["scaling"]:
         md.append(f"| {row['points']} | {row['time_s']:.3f} | {row['us_per_point']:.1f} | "
                   f"{row['peak_bytes'] / 1e6:.2f} | {row['bytes_per_point']:.0f} |")  # fmt: skip
+    pl = out.get("planner")
+    if pl:
+        md += [
+            "",
+            "## Global planner (`benchmarks/bench_planner.py`, M-710iC/50, saddle-like weld)",
+            "",
+            f"{pl['points']} points × {pl['psi_samples']} ψ samples, {pl['rungs']} rungs; "
+            f"within limits: {pl['within_limits']}.",
+            "",
+            "| figure | value |",
+            "|---|---|",
+            f"| whole planner (IK + DP + result), best | {pl['planner_best_s']:.2f} s |",
+            f"| whole planner, median | {pl['planner_median_s']:.2f} s |",
+            f"| IK / search (last run) | {pl['ik_s']:.2f} s / {pl['search_s']:.2f} s |",
+            f"| fast ladder search alone | {pl['fast_search_best_s']:.2f} s |",
+            f"| reference ladder search, first {pl['reference_measured_layers']} layers | "
+            f"{pl['reference_measured_s']:.2f} s |",
+            f"| reference, extrapolated linearly in candidate edges | "
+            f"{pl['reference_extrapolated_s']:.0f} s |",
+            f"| reference / whole planner | {pl['reference_vs_planner']:.0f}× |",
+            f"| peak traced memory of one planner run | {pl['peak_bytes'] / 2**20:.0f} MiB |",
+        ]
     if out["notes"]:
         md += ["", "## Notes", "", *[f"- {n}" for n in out["notes"]]]
     return "\n".join(md) + "\n"

@@ -337,3 +337,15 @@ def test_demo_writes_the_side_by_side_and_the_replay(tmp_path, capsys):
     assert (out / "twa" / "replay.html").stat().st_size > 100_000
     assert (out / "twa_adapted" / "weights.json").is_file()
     assert cli.main(["demo", "--out", str(out)]) == 0  # reruns into its own folder
+
+
+def test_flip_axis_negates_the_file_axis(tmp_path, capsys):
+    """Classic APT writes i,j,k from the tip toward the spindle: --flip-axis turns it."""
+    f = tmp_path / "up.csv"
+    f.write_text("x,y,z,i,j,k,t\n1.1,0,0.4,0,0,1,0\n1.1,0.01,0.4,0,0,1,1\n")
+    out = tmp_path / "o"
+    argv = ["solve", "--robot", "fanuc_m16ib", "--tool", "0 0 0.15 0 0 0", "--path", str(f)]
+    code = cli.main([*argv, "--flip-axis", "--out", str(out)])
+    assert code == 0, capsys.readouterr().err
+    rows = [r for r in (out / "path.csv").read_text().splitlines() if r[:1].isdigit()]
+    assert all(float(r.split(",")[5]) == -1.0 for r in rows)  # k of the solved path

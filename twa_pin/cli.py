@@ -96,7 +96,9 @@ def _load_path_arg(args):
     from .pathio import load_path
 
     part = parse_xyzrpy(args.part_frame) if args.part_frame else None
-    return load_path(args.path, part_frame=part, speed=args.speed)
+    return load_path(
+        args.path, part_frame=part, speed=args.speed, flip_axis=getattr(args, "flip_axis", False)
+    )
 
 
 def _solve_inputs(args):
@@ -286,6 +288,11 @@ def _add_solve_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", help="a built-in thesis scenario instead of --path")
     p.add_argument("--part-frame", help="part frame in the base frame 'x y z roll pitch yaw'")
     p.add_argument("--speed", type=float, help="tool speed [m/s] for paths without times")
+    p.add_argument(
+        "--flip-axis",
+        action="store_true",
+        help="the file's i,j,k points from the tool tip to the spindle (classic APT): flip it",
+    )
     p.add_argument("--method", default="twa", choices=METHODS)
     p.add_argument("--w", help="joint-limit weights (1 or n numbers) [default 0.01]")
     p.add_argument("--k", help="singularity weights (1 or n numbers) [default 0]")
