@@ -349,3 +349,12 @@ def test_flip_axis_negates_the_file_axis(tmp_path, capsys):
     assert code == 0, capsys.readouterr().err
     rows = [r for r in (out / "path.csv").read_text().splitlines() if r[:1].isdigit()]
     assert all(float(r.split(",")[5]) == -1.0 for r in rows)  # k of the solved path
+
+
+def test_readme_solve_example_runs(tmp_path, capsys):
+    """docs/examples/weld.csv, the file README's `twa-pin solve --path` line points at."""
+    weld = Path(__file__).resolve().parents[1] / "docs" / "examples" / "weld.csv"
+    out = tmp_path / "out"
+    argv = ["solve", "--robot", "fanuc_m16ib", "--tool", "0 0 0.15 0 0 0", "--path", str(weld)]
+    assert cli.main([*argv, "--out", str(out)]) == 0, capsys.readouterr().err
+    assert (out / "joints.csv").read_text().startswith("t,q1,q2,q3,q4,q5,q6\n")

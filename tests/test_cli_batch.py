@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -88,3 +89,19 @@ def test_format_errors(tmp_path, text, line, match):
     with pytest.raises(FileFormatError, match=match) as info:
         load_jobs(f)
     assert info.value.line == line
+
+
+def test_readme_batch_example_runs(tmp_path):
+    """docs/examples/jobs.json, the file README's `twa-pin batch` line points at."""
+    import csv
+
+    from twa_pin.cli import main
+
+    jobs = Path(__file__).resolve().parents[1] / "docs" / "examples" / "jobs.json"
+    out = tmp_path / "study"
+    assert main(["batch", str(jobs), "--out", str(out), "--no-progress"]) == 0
+    rows = list(csv.DictReader((out / "batch.csv").open()))
+    assert [r["name"] for r in rows] == ["rmrc", "twa_w0.01", "twa_w0.05", "augmented"]
+    assert all(r["status"] == "ok" for r in rows)
+    by = {r["name"]: r for r in rows}
+    assert by["twa_w0.01"]["within_limits"] == "True" and by["rmrc"]["within_limits"] == "False"

@@ -503,7 +503,8 @@ def test_robustness_doc_names_every_test_and_only_real_ones():
     """docs/robustness.md and these test files agree: each test function of the robustness
     files is named in the doc, and each test the doc names exists."""
     doc = (ROOT / "docs" / "robustness.md").read_text(encoding="utf-8")
-    files = ["test_hostile_inputs", "test_cli", "test_output", "test_properties", "test_pathio"]
+    files = ["test_hostile_inputs", "test_cli", "test_output", "test_properties", "test_pathio",
+             "test_cli_batch"]  # fmt: skip
     defined = {}
     for name in files:
         src = (ROOT / "tests" / f"{name}.py").read_text(encoding="utf-8")

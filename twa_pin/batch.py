@@ -14,7 +14,7 @@ key                 meaning
 ``tool``            flange → tool ``[x, y, z, roll, pitch, yaw]`` (default: the scenario's tool)
 ``method``          line-9 method (default ``twa``)
 ``w``, ``k``        joint-limit / singularity weights, scalar or ``(n,)`` (default: the
-                    scenario's ``w``, and ``k = 0`` as ``twa-pin solve`` does)
+                    scenario's ``w``, ``k`` and ``q_ref``, as ``twa-pin solve`` applies them)
 ``q0``              start posture ``(n,)`` [rad] (default: the scenario's, else chosen)
 ``settings``        other :class:`twa_pin.follow.Settings` overrides (``{"max_iter": 80}``)
 ==================  ============================================================================
@@ -186,11 +186,13 @@ def _inputs(job: Job):
         tool = np.asarray(tool, dtype=float)
     robot = load_robot(robot_name, tool=tool)
     overrides = dict(job.settings)
+    if scenario is not None and job.robot is None:
+        # the scenario's own limits and weights, as `twa-pin solve --scenario` applies them
+        robot = robot.with_limits(scenario.joint_limits)
+        overrides = {**scenario.follow_options(), **overrides}
     overrides["method"] = job.method
     if job.w is not None:
         overrides["w"] = job.w
-    elif scenario is not None and scenario.w is not None:
-        overrides["w"] = scenario.w
     if job.k is not None:
         overrides["k"] = job.k
     q0 = job.q0 if job.q0 is not None else (scenario.q0 if scenario else None)
