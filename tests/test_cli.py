@@ -358,3 +358,12 @@ def test_readme_solve_example_runs(tmp_path, capsys):
     argv = ["solve", "--robot", "fanuc_m16ib", "--tool", "0 0 0.15 0 0 0", "--path", str(weld)]
     assert cli.main([*argv, "--out", str(out)]) == 0, capsys.readouterr().err
     assert (out / "joints.csv").read_text().startswith("t,q1,q2,q3,q4,q5,q6\n")
+
+
+def test_scenarios_lists_every_scenario(capsys):
+    from twa_pin.scenarios import SCENARIOS
+
+    assert cli.main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == list(SCENARIOS)
+    assert "fanuc_m710ic50" in lines[2] and "§3.5" in lines[2]

@@ -73,6 +73,18 @@ def cmd_robots(args) -> int:
     return 0
 
 
+def cmd_scenarios(args) -> int:
+    from .scenarios import SCENARIOS, get_scenario
+
+    for name in SCENARIOS:
+        sc = get_scenario(name)
+        headline = sc.description.split(". ")[0]
+        _say(f"{name:20s} {sc.robot:15s} {len(sc.path):5d} pts/turn x{sc.turns}  {headline}")
+        if args.verbose:
+            _say(f"    {sc.description}\n")
+    return 0
+
+
 def cmd_urdf(args) -> int:
     from .urdf import write_builtin_urdfs
 
@@ -311,6 +323,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("robots", help="list the robot catalogue")
     p.set_defaults(func=cmd_robots)
+    p = sub.add_parser("scenarios", help="list the thesis scenarios (--scenario NAME)")
+    p.add_argument("-v", "--verbose", action="store_true", help="print what was reconstructed")
+    p.set_defaults(func=cmd_scenarios)
     p = sub.add_parser("urdf", help="regenerate the URDFs of the thesis robots")
     p.add_argument("--out", default="urdf", help="folder [urdf]")
     p.set_defaults(func=cmd_urdf)
