@@ -134,6 +134,24 @@ def measure(points: int = 720, psi_step_deg: float = 5.0, repeat: int = 3, ref_l
     }
 
 
+def spin_scaling(points: int = 240, steps_deg=(20.0, 10.0, 5.0, 2.5), repeat: int = 2):
+    """Planner time (IK included) against the number of ψ samples, same path; list of dicts."""
+    robot, path = m710(), saddle_like_weld(points)
+    rows = []
+    for step in steps_deg:
+        times, plan = [], None
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            plan = plan_global(robot, path, psi_step=math.radians(step))
+            times.append(time.perf_counter() - t0)
+        st = plan.stats
+        rows.append({"psi_step_deg": step, "psi_samples": int(st.psi_samples),
+                     "rungs": int(st.nodes), "time_s": min(times)})  # fmt: skip
+        print(f"  {points} points x {st.psi_samples:3d} psi samples: {min(times):.2f} s "
+              f"({st.nodes} rungs)")  # fmt: skip
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=720)

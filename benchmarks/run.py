@@ -409,6 +409,8 @@ def main(argv=None) -> int:
     import bench_planner
 
     out["planner"] = bench_planner.measure(repeat=2 if args.quick else 3)
+    print("\n== global planner against the number of spin samples ==")
+    out["planner_spin_scaling"] = bench_planner.spin_scaling(repeat=1 if args.quick else 2)
 
     # ---- targets
     ratios = {
@@ -557,6 +559,21 @@ def markdown(out: dict, lines: list[str]) -> str:
             f"| reference / whole planner | {pl['reference_vs_planner']:.0f}× |",
             f"| peak traced memory of one planner run | {pl['peak_bytes'] / 2**20:.0f} MiB |",
         ]
+    spin = out.get("planner_spin_scaling")
+    if spin:
+        md += [
+            "",
+            "Planner time (IK included) against the number of ψ samples, one 240-point path:",
+            "",
+            "| ψ step [deg] | ψ samples | rungs | time [s] | time / sample [ms] |",
+            "|---|---|---|---|---|",
+        ]
+        for row in spin:
+            per_sample = 1e3 * row["time_s"] / row["psi_samples"]
+            md.append(
+                f"| {row['psi_step_deg']:g} | {row['psi_samples']} | {row['rungs']} | "
+                f"{row['time_s']:.2f} | {per_sample:.1f} |"
+            )
     if out["notes"]:
         md += ["", "## Notes", "", *[f"- {n}" for n in out["notes"]]]
     return "\n".join(md) + "\n"
