@@ -66,3 +66,14 @@ def make_result(
         lower=robot.lower.copy(),
         upper=robot.upper.copy(),
     )
+
+
+def fk_path(robot, q: np.ndarray, duration: float, name: str = "fk") -> ToolPath:
+    """The TCP positions and tool axes of a joint curve ``q`` ``(N, n)``, as a tool path
+    (base frame, times evenly spread over ``duration`` [s])."""
+    p, e = [], []
+    for qi in q:
+        pose, _ = tcp_kinematics(robot, qi)
+        p.append(pose.translation.copy())
+        e.append(pose.rotation[:, 2].copy())
+    return ToolPath(np.linspace(0.0, duration, len(q)), np.array(p), np.array(e), name=name)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _synthetic import fk_path
 
 from twa_pin import cli
 from twa_pin.kinematics import tcp_kinematics
@@ -32,16 +33,6 @@ def no_plots(monkeypatch):
 @pytest.fixture(scope="module")
 def m16():
     return load_robot("fanuc_m16ib")
-
-
-def fk_path(robot, q: np.ndarray, duration: float) -> ToolPath:
-    """The TCP positions and tool axes of a joint curve ``q`` ``(N, n)``, as a tool path."""
-    p, e = [], []
-    for qi in q:
-        pose, _ = tcp_kinematics(robot, qi)
-        p.append(pose.translation.copy())
-        e.append(pose.rotation[:, 2].copy())
-    return ToolPath(np.linspace(0.0, duration, len(q)), np.array(p), np.array(e), name="fk")
 
 
 def wrist_singular_curve(n: int = 30) -> np.ndarray:
