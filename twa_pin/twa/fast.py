@@ -354,7 +354,9 @@ IT, SIG_VALID, SIG, LATCH_ON, TS, SING_ANY = 44, 45, 46, 52, 53, 59
 LATCH0, TS0 = 60, 61  # the latch at the start of the point (to redo it on a fallback)
 VWARM, VCOUNT = 67, 103  # right singular vectors of the last SVD (warm start), calls since reset
 CUR_I, STOP_AT = 104, 105  # the point being solved; the end of the stretch (exclusive)
-P2_SIZE = 106
+# the last Jacobian whose singular values were computed, and those values (Weyl's bound below)
+SIG0, J0, KEEP = 106, 112, 148
+P2_SIZE = 149
 #: The warm start is reset to the identity every this many SVDs (rounding drift of V).
 V_RESET = 256
 _STOP_FAIL = 3  # the point stops the run (UnreachablePoint, a non-finite posture)
@@ -398,7 +400,7 @@ _POINT_CORE = None
 
 def _point_core():
     """The compiled point core (above); compiled on first use and cached on disk."""
-    global _POINT_CORE, _TWA_CORE_NB, _JACOBI_SV, _JACOBI_SV_WARM
+    global _POINT_CORE, _TWA_CORE_NB, _JACOBI_SV, _JACOBI_SV_WARM, _SV_KEEP, _CANNOT_FIRE
     if _POINT_CORE is not None:
         return _POINT_CORE
     import numba
@@ -472,6 +474,43 @@ def _point_core():
     _JACOBI_SV_WARM = jacobi_sv_warm
 
     @numba.njit(cache=True)
+    def sv_keep(j, p):  # pragma: no cover - compiled
+        # the singular values of J into P[SIG], J and them kept for latch_cannot_fire
+        _JACOBI_SV_WARM(j, p[SIG : SIG + 6], p)
+        p[SIG_VALID] = 1.0
+        for c in range(6):
+            p[SIG0 + c] = p[SIG + c]
+        for r in range(6):
+            for c in range(6):
+                p[J0 + 6 * r + c] = j[r, c]
+        p[KEEP] = 1.0
+
+    _SV_KEEP = sv_keep
+
+    @numba.njit(cache=True)
+    def latch_cannot_fire(j, p):  # pragma: no cover - compiled
+        # Weyl: |σᵢ(J) − σᵢ(J₀)| ≤ ‖J − J₀‖₂ ≤ ‖J − J₀‖_F = d, so with σᵢ⁰ − d > 0
+        # ω_ps² = σ₁ / (σ₆ Πσᵢ) ≤ (σ₁⁰ + d) / ((σ₆⁰ − d) Π(σᵢ⁰ − d)); below ω_o the latch is
+        # off whatever the exact value (d has a margin of 1e-12 σ₁⁰ for the rounding of σ⁰)
+        if p[KEEP] == 0.0:
+            return False
+        d = 0.0
+        for r in range(6):
+            for c in range(6):
+                x = j[r, c] - p[J0 + 6 * r + c]
+                d += x * x
+        d = math.sqrt(d) + 1e-12 * p[SIG0]
+        lo = p[SIG0 + 5] - d
+        if not lo > 0.0:
+            return False
+        prod = 1.0
+        for c in range(6):
+            prod *= p[SIG0 + c] - d
+        return ((p[SIG0] + d) / lo) / prod < p[OMEGA_O] * p[OMEGA_O] * (1.0 - 1e-9)
+
+    _CANNOT_FIRE = latch_cannot_fire
+
+    @numba.njit(cache=True)
     def jacobi_sv(j, out):  # pragma: no cover - compiled
         # no previous posture: the warm sweep started from V = identity is plain one-sided
         # Jacobi on J (the same rotations, the same singular values)
@@ -505,8 +544,7 @@ def _point_core():
                 return _FALLBACK
             if status == _STOP:
                 if p[SIG_VALID] == 0.0:
-                    _JACOBI_SV_WARM(j, p[SIG : SIG + 6], p)
-                    p[SIG_VALID] = 1.0
+                    _SV_KEEP(j, p)
                 ep = p[EP]
                 eo = p[EO]
                 for c in range(6):
@@ -544,10 +582,11 @@ def _point_core():
             for c in range(6):
                 if kp[i, c] != 0.0:
                     use_k = True
+            if use_k and p[SIG_VALID] == 0.0 and p[LATCH_ON] == 0.0 and _CANNOT_FIRE(j, p):
+                use_k = False  # ω_ps < ω_o for certain: the latch stays off, h_S = 0
             if use_k:
                 if p[SIG_VALID] == 0.0:
-                    _JACOBI_SV_WARM(j, p[SIG : SIG + 6], p)
-                    p[SIG_VALID] = 1.0
+                    _SV_KEEP(j, p)
                 s0 = p[SIG]
                 s5 = p[SIG + 5]
                 mom = 1.0
@@ -583,6 +622,8 @@ def _point_core():
 _TWA_CORE_NB = None
 _JACOBI_SV = None
 _JACOBI_SV_WARM = None
+_SV_KEEP = None
+_CANNOT_FIRE = None
 
 
 def compiled_jacobi_sv():
@@ -596,6 +637,207 @@ def compiled_jacobi_sv_warm():
     warm-started from the right singular vectors kept in ``p`` (for the tests)."""
     _point_core()
     return _JACOBI_SV_WARM
+
+
+# --------------------------------------------------------------------------- the compiled chain
+#
+# Per iteration, the Pinocchio pass called from Python (``computeFrameJacobian`` +
+# ``updateFramePlacement``) and the dispatch of the compiled point core with its ten
+# arguments cost more than the iteration's arithmetic (issue 15: 1.0 + 0.5 + 1.7 µs against a
+# floor of 0.9 µs). For the robots whose kinematic tree is a serial chain of six revolute joints
+# about their own x, y or z axis (every DH-table robot of the catalogue), the stretch core below
+# evaluates the same kinematics inside the compiled loop from the numbers of the Pinocchio model
+# (``jointPlacements``, the joint axes and the TCP frame's placement; :func:`serial_chain`), in
+# Pinocchio's order of operations (``oMi = oMi[parent] · (jointPlacement · exp(q S))``, the
+# world Jacobian ``[p × ω; ω]`` shifted to the TCP, ``LOCAL_WORLD_ALIGNED``), so a whole stretch
+# of points is one compiled call. ``tests/test_fast.py`` pins it to Pinocchio on random
+# postures; any other model keeps the Pinocchio pass per iteration.
+
+_AXIS_CODES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+EVALS = P2_SIZE  # the stretch core's count of kinematics evaluations
+P3_SIZE = P2_SIZE + 1
+
+
+def serial_chain(robot) -> np.ndarray | None:
+    """The ``(7, 16)`` description of ``robot``'s kinematics the stretch core evaluates, or
+    ``None`` when the model is not a serial chain of six revolute joints about their own x, y or
+    z axis with the TCP frame on one of them.
+
+    Rows 0–5 (joint ``j + 1``): ``jointPlacement`` rotation (row-major, 9) and translation (3)
+    [m] in the parent joint's frame, then the axis code (0: x, 1: y, 2: z). Row 6: the TCP
+    frame's placement in its parent joint's frame (9 + 3) and that joint's index (1–6).
+    """
+    model = robot.model
+    if model.njoints != 7 or model.nq != 6 or model.nv != 6:
+        return None
+    rows = np.zeros((7, 16))
+    for j in range(1, 7):
+        code = _AXIS_CODES.get(model.joints[j].shortname())
+        if code is None or model.parents[j] != j - 1:
+            return None
+        if model.idx_qs[j] != j - 1 or model.idx_vs[j] != j - 1:
+            return None
+        pl = model.jointPlacements[j]
+        rows[j - 1, :9] = np.asarray(pl.rotation).ravel()
+        rows[j - 1, 9:12] = np.asarray(pl.translation)
+        rows[j - 1, 12] = code
+    frame = model.frames[robot.tcp_frame]
+    parent = int(frame.parentJoint)
+    if not 1 <= parent <= 6:
+        return None
+    rows[6, :9] = np.asarray(frame.placement.rotation).ravel()
+    rows[6, 9:12] = np.asarray(frame.placement.translation)
+    rows[6, 12] = parent
+    return rows
+
+
+_CHAIN_KIN = None
+_STRETCH_CORE = None
+
+
+def _chain_kin():
+    """The compiled ``chain_kin(chain (7, 16), q (6,), j (6, 6), h (4, 4))``: the TCP Jacobian
+    ``[v; ω]`` LOCAL_WORLD_ALIGNED into ``j`` and the TCP pose into ``h`` (base frame, [m])."""
+    global _CHAIN_KIN
+    if _CHAIN_KIN is not None:
+        return _CHAIN_KIN
+    import numba
+
+    @numba.njit(cache=True)
+    def chain_kin(c, q, j, h):  # pragma: no cover - compiled
+        r00, r01, r02 = 1.0, 0.0, 0.0
+        r10, r11, r12 = 0.0, 1.0, 0.0
+        r20, r21, r22 = 0.0, 0.0, 1.0
+        px, py, pz = 0.0, 0.0, 0.0
+        top = int(c[6, 12])
+        fr00 = fr01 = fr02 = fr10 = fr11 = fr12 = fr20 = fr21 = fr22 = 0.0
+        fpx = fpy = fpz = 0.0
+        for k in range(6):
+            cq = math.cos(q[k])
+            sq = math.sin(q[k])
+            code = int(c[k, 12])
+            # liR = R_placement · R_joint(q_k), row by row
+            l00, l01, l02 = c[k, 0], c[k, 1], c[k, 2]
+            l10, l11, l12 = c[k, 3], c[k, 4], c[k, 5]
+            l20, l21, l22 = c[k, 6], c[k, 7], c[k, 8]
+            if code == 2:
+                l00, l01 = l00 * cq + l01 * sq, l01 * cq - l00 * sq
+                l10, l11 = l10 * cq + l11 * sq, l11 * cq - l10 * sq
+                l20, l21 = l20 * cq + l21 * sq, l21 * cq - l20 * sq
+            elif code == 0:
+                l01, l02 = l01 * cq + l02 * sq, l02 * cq - l01 * sq
+                l11, l12 = l11 * cq + l12 * sq, l12 * cq - l11 * sq
+                l21, l22 = l21 * cq + l22 * sq, l22 * cq - l21 * sq
+            else:
+                l00, l02 = l00 * cq - l02 * sq, l02 * cq + l00 * sq
+                l10, l12 = l10 * cq - l12 * sq, l12 * cq + l10 * sq
+                l20, l22 = l20 * cq - l22 * sq, l22 * cq + l20 * sq
+            tx, ty, tz = c[k, 9], c[k, 10], c[k, 11]
+            # oMi = oMi[parent] · liMi
+            npx = px + (r00 * tx + r01 * ty + r02 * tz)
+            npy = py + (r10 * tx + r11 * ty + r12 * tz)
+            npz = pz + (r20 * tx + r21 * ty + r22 * tz)
+            n00 = r00 * l00 + r01 * l10 + r02 * l20
+            n01 = r00 * l01 + r01 * l11 + r02 * l21
+            n02 = r00 * l02 + r01 * l12 + r02 * l22
+            n10 = r10 * l00 + r11 * l10 + r12 * l20
+            n11 = r10 * l01 + r11 * l11 + r12 * l21
+            n12 = r10 * l02 + r11 * l12 + r12 * l22
+            n20 = r20 * l00 + r21 * l10 + r22 * l20
+            n21 = r20 * l01 + r21 * l11 + r22 * l21
+            n22 = r20 * l02 + r21 * l12 + r22 * l22
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = (
+                n00,
+                n01,
+                n02,
+                n10,
+                n11,
+                n12,
+                n20,
+                n21,
+                n22,
+            )
+            px, py, pz = npx, npy, npz
+            if code == 2:
+                ax, ay, az = r02, r12, r22
+            elif code == 0:
+                ax, ay, az = r00, r10, r20
+            else:
+                ax, ay, az = r01, r11, r21
+            if k < top:  # the world column [o × ω; ω] (shifted to the TCP below)
+                j[0, k] = py * az - pz * ay
+                j[1, k] = pz * ax - px * az
+                j[2, k] = px * ay - py * ax
+                j[3, k], j[4, k], j[5, k] = ax, ay, az
+            else:
+                for r in range(6):
+                    j[r, k] = 0.0
+            if k + 1 == top:  # the TCP frame: oMf = oMi[parent] · placement
+                f00, f01, f02 = c[6, 0], c[6, 1], c[6, 2]
+                f10, f11, f12 = c[6, 3], c[6, 4], c[6, 5]
+                f20, f21, f22 = c[6, 6], c[6, 7], c[6, 8]
+                tx, ty, tz = c[6, 9], c[6, 10], c[6, 11]
+                fpx = px + (r00 * tx + r01 * ty + r02 * tz)
+                fpy = py + (r10 * tx + r11 * ty + r12 * tz)
+                fpz = pz + (r20 * tx + r21 * ty + r22 * tz)
+                fr00 = r00 * f00 + r01 * f10 + r02 * f20
+                fr01 = r00 * f01 + r01 * f11 + r02 * f21
+                fr02 = r00 * f02 + r01 * f12 + r02 * f22
+                fr10 = r10 * f00 + r11 * f10 + r12 * f20
+                fr11 = r10 * f01 + r11 * f11 + r12 * f21
+                fr12 = r10 * f02 + r11 * f12 + r12 * f22
+                fr20 = r20 * f00 + r21 * f10 + r22 * f20
+                fr21 = r20 * f01 + r21 * f11 + r22 * f21
+                fr22 = r20 * f02 + r21 * f12 + r22 * f22
+        for k in range(top):  # LOCAL_WORLD_ALIGNED: v − p_f × ω
+            ax, ay, az = j[3, k], j[4, k], j[5, k]
+            j[0, k] -= fpy * az - fpz * ay
+            j[1, k] -= fpz * ax - fpx * az
+            j[2, k] -= fpx * ay - fpy * ax
+        h[0, 0], h[0, 1], h[0, 2], h[0, 3] = fr00, fr01, fr02, fpx
+        h[1, 0], h[1, 1], h[1, 2], h[1, 3] = fr10, fr11, fr12, fpy
+        h[2, 0], h[2, 1], h[2, 2], h[2, 3] = fr20, fr21, fr22, fpz
+        h[3, 0], h[3, 1], h[3, 2], h[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+    _CHAIN_KIN = chain_kin
+    return chain_kin
+
+
+def _stretch_core():
+    """The compiled ``stretch(chain, j, h, q, q_pt, out, p, wp, kp, pd, ed, table) -> status``:
+    the point core called until it stops (``_STOP`` at ``P[STOP_AT]``, ``_STOP_FAIL``,
+    ``_FALLBACK``), the kinematics of every new posture from :func:`_chain_kin`. ``j``, ``h``
+    hold the kinematics at ``q`` on entry and on return; ``q`` is updated in place, ``q_pt``
+    receives the posture at the start of the point being solved; ``P[EVALS]`` counts the
+    kinematics evaluations."""
+    global _STRETCH_CORE
+    if _STRETCH_CORE is not None:
+        return _STRETCH_CORE
+    import numba
+
+    _point_core()
+    _chain_kin()
+
+    @numba.njit(cache=True)
+    def stretch(c, j, h, q, q_pt, out, p, wp, kp, pd, ed, table):  # pragma: no cover
+        evals = 0
+        while True:
+            i = p[CUR_I]
+            status = _POINT_CORE(j, h, q, out, p, wp, kp, pd, ed, table)
+            if p[CUR_I] != i:  # a new point starts at q
+                for r in range(6):
+                    q_pt[r] = q[r]
+            if status == _STEP:
+                for r in range(6):
+                    q[r] = out[r]
+                _CHAIN_KIN(c, q, j, h)
+                evals += 1
+            else:
+                p[EVALS] += evals
+                return status
+
+    _STRETCH_CORE = stretch
+    return stretch
 
 
 # --------------------------------------------------------------------------- the kernel
@@ -640,6 +882,11 @@ class FastKernel:
             "augmented": self._solve_full,
         }[state.method.fused]
         self._core = _numba_core() if backend == "numba" else _twa_core_py
+        # the compiled chain of the stretch core (numba, serial revolute chains); TWA_PIN_CHAIN=0
+        # keeps the Pinocchio pass per iteration (the benchmark's comparison row)
+        self._chain = None
+        if backend == "numba" and os.environ.get("TWA_PIN_CHAIN", "1") != "0":
+            self._chain = serial_chain(robot)
 
     # ------------------------------------------------------------------ kinematics cache
 
@@ -683,7 +930,7 @@ class FastKernel:
         state, s = self.state, self.state.settings
         core = _point_core()
         if self._prm2 is None:  # kept across calls: a run advanced in pieces equals one run
-            self._prm2 = np.zeros(P2_SIZE)
+            self._prm2 = np.zeros(P3_SIZE)
         prm = self._prm2
         prm[:P_SIZE] = self.prm
         prm[IT] = prm[SING_ANY] = prm[SIG_VALID] = prm[LATCH_ON] = 0.0
@@ -701,9 +948,11 @@ class FastKernel:
         if self._sigma is not None:
             prm[SIG : SIG + 6] = self._sigma
             prm[SIG_VALID] = 1.0
+        pd, ed, n_points = self.pd, self.ed, len(state.path)
+        if self._chain is not None:
+            return self._advance_chain(i, stop, q, jac, hom, w_prof, k_prof, table, progress)
         cfj, ufp = pin.computeFrameJacobian, pin.updateFramePlacement
         model, data, frame = self.model, self.data, self.frame
-        pd, ed, n_points = self.pd, self.ed, len(state.path)
         q_pt, jac_pt, hom_pt = q, jac, hom
         why, evaluations = None, 0
         prm[CUR_I], prm[STOP_AT] = i, stop
@@ -733,6 +982,43 @@ class FastKernel:
             prm[SIG_VALID] = 0.0
         latch.theta_ts = prm[TS : TS + 6].copy() if prm[LATCH_ON] > 0.0 else None
         self._key, self._kin = q.tolist(), (jac, hom)
+        self._sigma = prm[SIG : SIG + 6].copy() if prm[SIG_VALID] > 0.0 else None
+        return i, q, why
+
+    def _advance_chain(self, i, stop, q, jac, hom, w_prof, k_prof, table, progress):
+        """:meth:`advance_twa` with the compiled chain: the stretch core solves up to 256
+        points per call (the progress callback between calls), no Python per iteration."""
+        state, prm = self.state, self._prm2
+        stretch = _stretch_core()
+        n_points = len(state.path)
+        j, h = np.array(jac, dtype=float), np.array(hom, dtype=float)
+        q, q_pt, out = np.array(q, dtype=float), np.array(q, dtype=float), np.empty(6)
+        prm[EVALS] = 0.0
+        prm[CUR_I] = i
+        why, every = None, 256
+        while i < stop:
+            prm[STOP_AT] = min(stop, (i // every + 1) * every)
+            status = stretch(self._chain, j, h, q, q_pt, out, prm, w_prof, k_prof,
+                             self.pd, self.ed, table)  # fmt: skip
+            i = int(prm[CUR_I])
+            if status != _STOP:
+                why = "fail" if status == _STOP_FAIL else "fallback"
+                break
+            if progress is not None and i < stop:
+                progress(i, n_points)
+        self.evaluations += int(prm[EVALS])
+        state.latch.theta_ts = None
+        if why == "fallback":  # back to the start of point i, Pinocchio's kinematics there
+            q = q_pt
+            prm[LATCH_ON] = prm[LATCH0]
+            prm[TS : TS + 6] = prm[TS0 : TS0 + 6]
+            prm[SIG_VALID] = 0.0
+            self._key = None
+            self.kinematics(q)
+        else:
+            self._key, self._kin = q.tolist(), (j, h)
+        if prm[LATCH_ON] > 0.0:
+            state.latch.theta_ts = prm[TS : TS + 6].copy()
         self._sigma = prm[SIG : SIG + 6].copy() if prm[SIG_VALID] > 0.0 else None
         return i, q, why
 
