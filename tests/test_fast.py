@@ -388,3 +388,99 @@ def test_warm_started_jacobi_equals_lapack_along_a_drifting_matrix(rng):
         ref = np.linalg.svd(j, compute_uv=False)
         assert np.allclose(got, ref, rtol=0, atol=1e-13 * ref[0])
     assert 0 < p[fast.VCOUNT] <= fast.V_RESET
+
+
+def test_serial_chain_equals_pinocchio_on_random_postures(rng, tmp_path):
+    """The stretch core's own kinematics (:func:`fast.serial_chain`) are Pinocchio's TCP
+    Jacobian (LOCAL_WORLD_ALIGNED) and pose to rounding, for the catalogue's arms with their
+    scenario tools and random 6R URDF arms."""
+    _numba_only()
+    import pinocchio as pin
+
+    from twa_pin.model.kinematics import LWA
+
+    robots = [
+        get_scenario(name).make_robot()
+        for name in ("puma_circle", "m16_sphere_milling", "m710_saddle_weld")
+    ]
+    for i in range(4):
+        urdf = _random_urdf(rng, tmp_path / f"c{i}.urdf")
+        robots.append(load_robot(str(urdf), tool=[0.01, 0.0, 0.05, 0.3, 0.0, 0.0], flange="flange"))
+    kin = fast.compiled_chain_kin()
+    j, h = np.empty((6, 6)), np.empty((4, 4))
+    for robot in robots:
+        chain = fast.serial_chain(robot)
+        assert chain is not None, robot.name
+        for _ in range(50):
+            q = rng.uniform(-np.pi, np.pi, 6)
+            jac = pin.computeFrameJacobian(robot.model, robot.data, q, robot.tcp_frame, LWA)
+            hom = pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame).homogeneous
+            kin(chain, q, j, h)
+            assert np.abs(j - jac).max() <= 1e-13
+            assert np.abs(h - hom).max() <= 1e-13
+
+
+def test_serial_chain_refuses_what_it_does_not_evaluate(saddle):
+    """A prismatic joint, or a TCP frame on the universe: no compiled chain (the Pinocchio
+    pass per iteration stays)."""
+    import pinocchio as pin
+
+    _, robot, _ = saddle
+
+    class Fake:
+        pass
+
+    model = pin.Model()
+    parent = 0
+    for k in range(6):
+        joint = pin.JointModelPZ() if k == 2 else pin.JointModelRZ()
+        parent = model.addJoint(parent, joint, pin.SE3.Identity(), f"j{k}")
+    fake = Fake()
+    fake.model = model
+    fake.tcp_frame = model.addFrame(
+        pin.Frame("tcp", parent, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
+    )
+    assert fast.serial_chain(fake) is None
+    fake.model, fake.tcp_frame = robot.model.copy(), 0  # frame 0: the universe
+    assert fast.serial_chain(fake) is None
+
+
+@pytest.mark.parametrize("kw", [{"k": 0.05}, {"k": 0.02, "omega_o": 2.0}, {"fixed_iterations": 3}])
+def test_compiled_chain_equals_the_pinocchio_stretch(saddle, monkeypatch, kw):
+    """The stretch core with its own kinematics gives the numbers of the point core driven by
+    Pinocchio passes (TWA_PIN_CHAIN=0), iteration counts and latch included."""
+    _numba_only()
+    sc, robot, q0 = saddle
+    monkeypatch.setenv("TWA_PIN_NUMBA", "1")
+    runs = []
+    for flag in ("0", "1"):
+        monkeypatch.setenv("TWA_PIN_CHAIN", flag)
+        runs.append(follow_path(robot, sc.path, q0, kernel="fast", w=sc.w, **kw))
+    _same(runs[1], runs[0])
+    assert runs[1].events == runs[0].events
+
+
+def test_weyl_bound_never_hides_a_latch(rng):
+    """Where the point core skips the SVD (ω_ps < ω_o proven from the last Jacobian whose
+    singular values it computed), LAPACK's ω_ps is below ω_o; and the bound does skip for a
+    nearby, well-conditioned Jacobian."""
+    _numba_only()
+    from twa_pin.model.kinematics import indices_from_sigma
+
+    cannot_fire = fast.compiled_latch_cannot_fire()
+    p = np.zeros(fast.P2_SIZE)
+    skipped = 0
+    for trial in range(2000):
+        j0 = rng.normal(size=(6, 6)) * rng.uniform(0.05, 2.0, size=6)
+        j = j0 + 10.0 ** rng.uniform(-6, -1) * rng.normal(size=(6, 6))
+        omega_o = rng.uniform(1.0, 8.0)
+        p[fast.OMEGA_O] = omega_o
+        p[fast.SIG0 : fast.SIG0 + 6] = np.linalg.svd(j0, compute_uv=False)
+        p[fast.J0 : fast.J0 + 36] = j0.ravel()
+        p[fast.KEEP] = 1.0 if trial else 0.0
+        if cannot_fire(j, p):
+            skipped += 1
+            assert indices_from_sigma(np.linalg.svd(j, compute_uv=False)).ps < omega_o
+        if trial == 0:
+            assert not cannot_fire(j, p)  # nothing kept yet
+    assert skipped > 100

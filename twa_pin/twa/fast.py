@@ -645,7 +645,8 @@ def compiled_jacobi_sv_warm():
 # ``updateFramePlacement``) and the dispatch of the compiled point core with its ten
 # arguments cost more than the iteration's arithmetic (issue 15: 1.0 + 0.5 + 1.7 µs against a
 # floor of 0.9 µs). For the robots whose kinematic tree is a serial chain of six revolute joints
-# about their own x, y or z axis (every DH-table robot of the catalogue), the stretch core below
+# (about their own x, y or z axis, or unaligned), as every DH-table arm of the catalogue, the
+# stretch core below
 # evaluates the same kinematics inside the compiled loop from the numbers of the Pinocchio model
 # (``jointPlacements``, the joint axes and the TCP frame's placement; :func:`serial_chain`), in
 # Pinocchio's order of operations (``oMi = oMi[parent] · (jointPlacement · exp(q S))``, the
@@ -660,11 +661,12 @@ P3_SIZE = P2_SIZE + 1
 
 def serial_chain(robot) -> np.ndarray | None:
     """The ``(7, 16)`` description of ``robot``'s kinematics the stretch core evaluates, or
-    ``None`` when the model is not a serial chain of six revolute joints about their own x, y or
-    z axis with the TCP frame on one of them.
+    ``None`` when the model is not a serial chain of six revolute joints (x, y, z or unaligned
+    axis) with the TCP frame on one of them.
 
     Rows 0–5 (joint ``j + 1``): ``jointPlacement`` rotation (row-major, 9) and translation (3)
-    [m] in the parent joint's frame, then the axis code (0: x, 1: y, 2: z). Row 6: the TCP
+    [m] in the parent joint's frame, the axis code (0: x, 1: y, 2: z, 3: the unit axis in
+    columns 13–15, ``JointModelRevoluteUnaligned``). Row 6: the TCP
     frame's placement in its parent joint's frame (9 + 3) and that joint's index (1–6).
     """
     model = robot.model
@@ -672,7 +674,11 @@ def serial_chain(robot) -> np.ndarray | None:
         return None
     rows = np.zeros((7, 16))
     for j in range(1, 7):
-        code = _AXIS_CODES.get(model.joints[j].shortname())
+        short = model.joints[j].shortname()
+        code = _AXIS_CODES.get(short)
+        if short == "JointModelRevoluteUnaligned":
+            code = 3
+            rows[j - 1, 13:16] = np.asarray(model.joints[j].extract().axis, dtype=float)
         if code is None or model.parents[j] != j - 1:
             return None
         if model.idx_qs[j] != j - 1 or model.idx_vs[j] != j - 1:
@@ -728,10 +734,33 @@ def _chain_kin():
                 l01, l02 = l01 * cq + l02 * sq, l02 * cq - l01 * sq
                 l11, l12 = l11 * cq + l12 * sq, l12 * cq - l11 * sq
                 l21, l22 = l21 * cq + l22 * sq, l22 * cq - l21 * sq
-            else:
+            elif code == 1:
                 l00, l02 = l00 * cq - l02 * sq, l02 * cq + l00 * sq
                 l10, l12 = l10 * cq - l12 * sq, l12 * cq + l10 * sq
                 l20, l22 = l20 * cq - l22 * sq, l22 * cq + l20 * sq
+            else:  # about the unit axis a: R = cos I + sin [a]x + (1 − cos) a aᵀ (Rodrigues)
+                ux, uy, uz = c[k, 13], c[k, 14], c[k, 15]
+                c1 = 1.0 - cq
+                m00, m11, m22 = c1 * ux * ux + cq, c1 * uy * uy + cq, c1 * uz * uz + cq
+                t01, t02, t12 = c1 * ux * uy, c1 * ux * uz, c1 * uy * uz
+                m01, m10 = t01 - sq * uz, t01 + sq * uz
+                m02, m20 = t02 + sq * uy, t02 - sq * uy
+                m12, m21 = t12 - sq * ux, t12 + sq * ux
+                l00, l01, l02 = (
+                    l00 * m00 + l01 * m10 + l02 * m20,
+                    l00 * m01 + l01 * m11 + l02 * m21,
+                    l00 * m02 + l01 * m12 + l02 * m22,
+                )
+                l10, l11, l12 = (
+                    l10 * m00 + l11 * m10 + l12 * m20,
+                    l10 * m01 + l11 * m11 + l12 * m21,
+                    l10 * m02 + l11 * m12 + l12 * m22,
+                )
+                l20, l21, l22 = (
+                    l20 * m00 + l21 * m10 + l22 * m20,
+                    l20 * m01 + l21 * m11 + l22 * m21,
+                    l20 * m02 + l21 * m12 + l22 * m22,
+                )
             tx, ty, tz = c[k, 9], c[k, 10], c[k, 11]
             # oMi = oMi[parent] · liMi
             npx = px + (r00 * tx + r01 * ty + r02 * tz)
@@ -762,8 +791,13 @@ def _chain_kin():
                 ax, ay, az = r02, r12, r22
             elif code == 0:
                 ax, ay, az = r00, r10, r20
-            else:
+            elif code == 1:
                 ax, ay, az = r01, r11, r21
+            else:
+                ux, uy, uz = c[k, 13], c[k, 14], c[k, 15]
+                ax = r00 * ux + r01 * uy + r02 * uz
+                ay = r10 * ux + r11 * uy + r12 * uz
+                az = r20 * ux + r21 * uy + r22 * uz
             if k < top:  # the world column [o × ω; ω] (shifted to the TCP below)
                 j[0, k] = py * az - pz * ay
                 j[1, k] = pz * ax - px * az
@@ -838,6 +872,19 @@ def _stretch_core():
 
     _STRETCH_CORE = stretch
     return stretch
+
+
+def compiled_chain_kin():
+    """The compiled ``chain_kin(chain, q, j, h)`` of the stretch core (for the tests)."""
+    return _chain_kin()
+
+
+def compiled_latch_cannot_fire():
+    """The compiled ``latch_cannot_fire(j (6, 6), p (P2_SIZE,)) -> bool`` of the point core:
+    Weyl's bound from the Jacobian and singular values kept in ``p[J0]``, ``p[SIG0]`` (for the
+    tests)."""
+    _point_core()
+    return _CANNOT_FIRE
 
 
 # --------------------------------------------------------------------------- the kernel

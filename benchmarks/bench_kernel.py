@@ -1,0 +1,129 @@
+"""Cost per path point of the saddle weld, kernel by kernel (issue 15, target 1), with the
+floor in the same process: ``python benchmarks/bench_kernel.py [--quick]``.
+
+Rows (CPU time, best of repeats, the whole ``follow_path`` of ``m710_saddle_weld`` with its own
+settings w = k = 0.01 from a fixed start, divided by its points; the start search excluded):
+
+* **numba, compiled chain** (the default with numba): the stretch core evaluates the serial
+  chain's kinematics itself, one compiled call per 256 points;
+* **numba, Pinocchio pass** (``TWA_PIN_CHAIN=0``): the point core called once per iteration,
+  ``computeFrameJacobian`` + ``updateFramePlacement`` from Python between calls;
+* **numpy** (``TWA_PIN_NUMBA=0``): the python-float core, LAPACK through numpy/scipy.
+
+Where the time goes: each row is also run with w = k = 0 (no redundant term: about 2 iterations
+a point); the two runs give the fixed cost per point and the cost per iteration
+(``cost = fixed + per_iteration × iterations``, solved from the two). Why 5.17 iterations: the
+redundant spin of every iteration (about 1e-3 rad) moves the TCP, 0.30 m off joint 6's axis, by
+a second-order ≈ ½ s² · 0.3 m ≈ 1e-7 m = ``tol_pos``, so the error stalls at the tolerance
+until the net redundant step shrinks; the iteration histograms with k = 0 and w = k = 0 are
+printed to show it.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from harness import best_of, floor_us  # noqa: E402
+
+ROWS = (
+    ("numba, compiled chain", {"TWA_PIN_NUMBA": "1", "TWA_PIN_CHAIN": "1"}),
+    ("numba, Pinocchio pass", {"TWA_PIN_NUMBA": "1", "TWA_PIN_CHAIN": "0"}),
+    ("numpy (no numba)", {"TWA_PIN_NUMBA": "0", "TWA_PIN_CHAIN": "1"}),
+)
+
+
+def _with_env(env: dict, fn):
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        return fn()
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def kernel_costs(repeat: int = 3, quick: bool = False) -> dict:
+    """µs per path point of each row of :data:`ROWS`, with and without the redundant term,
+    the floor, iterations per point, and the fixed / per-iteration split."""
+    from twa_pin.scenarios import get_scenario
+    from twa_pin.twa.follow import follow_path
+
+    sc = get_scenario("m710_saddle_weld")
+    robot = sc.make_robot()
+    path = sc.full_path()
+    opts = sc.follow_options()
+    bare = {**opts, "w": 0.0, "k": 0.0}
+    first = follow_path(robot, path, None, **opts)
+    q0 = first.q[0]
+    qs = np.vstack([q0, first.q[:-1]])[:: max(1, len(path) // 400)]
+    out = {"points": len(path), "floor_us": floor_us(robot, qs, repeat * 3, time.process_time)}
+    own = follow_path(robot, path, q0, **opts)
+    free = follow_path(robot, path, q0, **bare)
+    out["iterations"] = {
+        "own": float(own.iterations.mean()),
+        "w=k=0": float(free.iterations.mean()),
+    }
+    out["iterations"]["k=0"] = float(
+        follow_path(robot, path, q0, **{**opts, "k": 0.0}).iterations.mean()
+    )
+    out["histogram_own"] = np.bincount(own.iterations).tolist()
+    rows = {}
+    for name, env in ROWS:
+        if quick and name.startswith("numba, Pin"):
+            continue
+
+        def measure(o=opts):
+            follow_path(robot, path, q0, **o)  # warm (numba compile cache, imports)
+            return best_of(lambda: follow_path(robot, path, q0, **o), repeat, time.process_time)
+
+        t_own = _with_env(env, measure) / len(path) * 1e6
+        t_free = _with_env(env, lambda: measure(bare)) / len(path) * 1e6
+        n1, n0 = out["iterations"]["own"], out["iterations"]["w=k=0"]
+        per_it = (t_own - t_free) / (n1 - n0)
+        rows[name] = {
+            "us_per_point": t_own,
+            "vs_floor": t_own / out["floor_us"],
+            "us_per_point_w0k0": t_free,
+            "us_per_iteration": per_it,
+            "fixed_us_per_point": t_own - per_it * n1,
+        }
+    out["rows"] = rows
+    return out
+
+
+def print_rows(out: dict) -> None:
+    fl = out["floor_us"]
+    it = out["iterations"]
+    print(f"floor (computeJointJacobians + updateFramePlacements + getFrameJacobian LWA): "
+          f"{fl:.3f} µs")  # fmt: skip
+    print(f"iterations per point: own settings {it['own']:.2f}, k = 0 {it['k=0']:.2f}, "
+          f"w = k = 0 {it['w=k=0']:.2f}")  # fmt: skip
+    print(f"histogram (own settings, index = iterations): {out['histogram_own']}")
+    print(f"{'kernel':24s} {'µs/pt':>8s} {'× floor':>8s} {'µs/pt w=k=0':>12s} "
+          f"{'µs/iter':>8s} {'fixed µs/pt':>11s}")  # fmt: skip
+    for name, r in out["rows"].items():
+        print(f"{name:24s} {r['us_per_point']:8.2f} {r['vs_floor']:8.1f} "
+              f"{r['us_per_point_w0k0']:12.2f} {r['us_per_iteration']:8.2f} "
+              f"{r['fixed_us_per_point']:11.2f}")  # fmt: skip
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    quick = "--quick" in argv
+    print(f"load average {os.getloadavg()}")
+    print_rows(kernel_costs(2 if quick else 3, quick))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
