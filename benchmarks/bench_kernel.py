@@ -10,9 +10,11 @@ settings w = k = 0.01 from a fixed start, divided by its points; the start searc
   ``computeFrameJacobian`` + ``updateFramePlacement`` from Python between calls;
 * **numpy** (``TWA_PIN_NUMBA=0``): the python-float core, LAPACK through numpy/scipy.
 
-Where the time goes: each row is also run with w = k = 0 (no redundant term: about 2 iterations
-a point); the two runs give the fixed cost per point and the cost per iteration
-(``cost = fixed + per_iteration × iterations``, solved from the two). Why 5.17 iterations: the
+Where the time goes: each row is also run with k = 0 (7.0 iterations a point) and w = k = 0
+(no redundant term, 2.0): neither takes singular values per iteration (the latch stays off),
+so the two give the cost of an iteration without them and the fixed cost of a point
+(``cost = fixed + per_iteration × iterations``); the remainder of the own-settings run is the
+singular values and latch of its iterations. Why 5.17 iterations: the
 redundant spin of every iteration (about 1e-3 rad) moves the TCP, 0.30 m off joint 6's axis, by
 a second-order ≈ ½ s² · 0.3 m ≈ 1e-7 m = ``tol_pos``, so the error stalls at the tolerance
 until the net redundant step shrinks; the iteration histograms with k = 0 and w = k = 0 are
@@ -87,15 +89,23 @@ def kernel_costs(repeat: int = 3, quick: bool = False) -> dict:
             return best_of(lambda: follow_path(robot, path, q0, **o), repeat, time.process_time)
 
         t_own = _with_env(env, measure) / len(path) * 1e6
+        t_k0 = _with_env(env, lambda: measure({**opts, "k": 0.0})) / len(path) * 1e6
         t_free = _with_env(env, lambda: measure(bare)) / len(path) * 1e6
-        n1, n0 = out["iterations"]["own"], out["iterations"]["w=k=0"]
-        per_it = (t_own - t_free) / (n1 - n0)
+        n1, nk, n0 = (out["iterations"][key] for key in ("own", "k=0", "w=k=0"))
+        # k = 0 and w = k = 0 take no singular values per iteration (the latch is off): they
+        # give the cost of an iteration without them and the fixed cost of a point (one SVD
+        # for its record, the record, the Result); the rest of the own-settings run is the
+        # singular values and latch of its iterations
+        per_it = (t_k0 - t_free) / (nk - n0)
+        fixed = t_free - per_it * n0
         rows[name] = {
             "us_per_point": t_own,
             "vs_floor": t_own / out["floor_us"],
+            "us_per_point_k0": t_k0,
             "us_per_point_w0k0": t_free,
-            "us_per_iteration": per_it,
-            "fixed_us_per_point": t_own - per_it * n1,
+            "us_per_iteration_no_svd": per_it,
+            "fixed_us_per_point": fixed,
+            "svd_latch_us_per_point": t_own - fixed - per_it * n1,
         }
     out["rows"] = rows
     return out
@@ -109,12 +119,16 @@ def print_rows(out: dict) -> None:
     print(f"iterations per point: own settings {it['own']:.2f}, k = 0 {it['k=0']:.2f}, "
           f"w = k = 0 {it['w=k=0']:.2f}")  # fmt: skip
     print(f"histogram (own settings, index = iterations): {out['histogram_own']}")
-    print(f"{'kernel':24s} {'µs/pt':>8s} {'× floor':>8s} {'µs/pt w=k=0':>12s} "
-          f"{'µs/iter':>8s} {'fixed µs/pt':>11s}")  # fmt: skip
+    print(f"{'kernel':24s} {'µs/pt':>7s} {'× floor':>7s} {'k=0':>7s} {'w=k=0':>7s} "
+          f"{'µs/iter':>7s} {'fixed':>7s} {'SVD+latch':>9s}")  # fmt: skip
     for name, r in out["rows"].items():
-        print(f"{name:24s} {r['us_per_point']:8.2f} {r['vs_floor']:8.1f} "
-              f"{r['us_per_point_w0k0']:12.2f} {r['us_per_iteration']:8.2f} "
-              f"{r['fixed_us_per_point']:11.2f}")  # fmt: skip
+        print(f"{name:24s} {r['us_per_point']:7.2f} {r['vs_floor']:7.1f} "
+              f"{r['us_per_point_k0']:7.2f} {r['us_per_point_w0k0']:7.2f} "
+              f"{r['us_per_iteration_no_svd']:7.2f} {r['fixed_us_per_point']:7.2f} "
+              f"{r['svd_latch_us_per_point']:9.2f}")  # fmt: skip
+    print("(µs/pt of the own settings, of k = 0 and of w = k = 0; µs/iter: an iteration without "
+          "singular values; fixed: per point (its record's SVD, the record, the Result); "
+          "SVD+latch: the own run's remainder per point)")  # fmt: skip
 
 
 def main(argv=None) -> int:
