@@ -193,13 +193,13 @@ def test_reference_iteration_fallback_is_exact(saddle, monkeypatch):
     sc, robot, q0 = saddle
     monkeypatch.setenv("TWA_PIN_NUMBA", "0")
     calls = {"n": 0}
-    core = fast._twa_core_py
+    step = fast._step_py  # the numpy backend's step: None hands the iteration over
 
-    def flaky(j, h, prm, q, q_out, flags):
+    def flaky(*args):
         calls["n"] += 1
-        return fast._FALLBACK if calls["n"] % 2 else core(j, h, prm, q, q_out, flags)
+        return None if calls["n"] % 2 else step(*args)
 
-    monkeypatch.setattr(fast, "_twa_core_py", flaky)
+    monkeypatch.setattr(fast, "_step_py", flaky)
     ref = follow_path(robot, sc.path, q0, w=sc.w, kernel="reference")
     res = follow_path(robot, sc.path, q0, w=sc.w, kernel="fast")
     assert calls["n"] > len(sc.path)

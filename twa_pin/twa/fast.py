@@ -50,7 +50,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from ..model.kinematics import LWA, indices_from_sigma
+from ..model.kinematics import LWA
 from .iteration import should_stop, step_scale
 from .point import (
     FollowState,
@@ -154,53 +154,85 @@ P_SIZE = 33
 MUST_STOP, CAN_CONV, USE_HS, ERROR_ONLY = 1, 2, 4, 8
 
 
-def _twa_core_py(j, h, prm, q, q_out, flags):
-    """The twa core with python floats and one ``np.linalg.solve`` (see the layout above)."""
-    p = prm.tolist()
+_LAPACK = None
+
+
+def _gesv_gesdd():
+    """scipy's LAPACK ``dgesv`` and ``dgesdd``, imported on first use: the same routines as
+    ``np.linalg.solve`` / ``np.linalg.svd``, without numpy.linalg's checks and wrapping (a
+    third of their cost on a 6×6)."""
+    global _LAPACK
+    if _LAPACK is None:
+        from scipy.linalg import lapack
+
+        _LAPACK = (lapack.dgesv, lapack.dgesdd)
+    return _LAPACK
+
+
+def _tilt_py(h, pd, ed):
+    """The spin-free task error with python floats (:func:`twa_pin.model.frames.tilt_vector`):
+    ``(dx, dy, dz, wx, wy, wz, ex, ey, ez, ‖Δp‖, ‖ω‖)`` from the pose ``h`` ``(4, 4)`` and the
+    desired point ``pd`` / axis ``ed`` (3 floats each), or ``None`` for antiparallel axes."""
     r0, r1, r2 = h.tolist()[:3]
     ex, ey, ez = r0[2], r1[2], r2[2]
-    dx, dy, dz = p[PD] - r0[3], p[PD + 1] - r1[3], p[PD + 2] - r2[3]
-    fx, fy, fz = p[ED], p[ED + 1], p[ED + 2]
+    dx, dy, dz = pd[0] - r0[3], pd[1] - r1[3], pd[2] - r2[3]
+    fx, fy, fz = ed
     # tilt: rotation vector of the smallest rotation taking e onto e_d (tilt_vector)
     cx, cy, cz = ey * fz - ez * fy, ez * fx - ex * fz, ex * fy - ey * fx
     sn = math.sqrt(cx * cx + cy * cy + cz * cz)
     cs = ex * fx + ey * fy + ez * fz
     if sn < 1e-15:
         if cs <= 0:  # antiparallel axes: the reference's tilt_vector
-            return _FALLBACK
+            return None
         wx = wy = wz = 0.0
     else:
         f = math.atan2(sn, cs) / sn
         wx, wy, wz = cx * f, cy * f, cz * f
     ep = math.sqrt(dx * dx + dy * dy + dz * dz)
     eo = math.sqrt(wx * wx + wy * wy + wz * wz)
-    prm[EP] = ep
-    prm[EO] = eo
-    if flags & MUST_STOP or (flags & CAN_CONV and ep <= p[TOL_POS] and eo <= p[TOL_TILT]):
-        return _STOP
-    if flags & ERROR_ONLY:
-        return _STEP
+    return dx, dy, dz, wx, wy, wz, ex, ey, ez, ep, eo
+
+
+def _step_py(j, err, ql, mid, w, hs, eps, max_step):
+    """One fused twa step with python floats and one LAPACK ``dgesv`` for the two right-hand
+    sides ``[T t, (0; u)]``: ``(q_new (6 floats), ‖x₁‖ s, |s_J| ‖x₂‖ s, |s_S| ‖x₂‖ s)`` with
+    ``s`` the step scaling, or ``None`` (the reference step must do it: LU failure, non-finite
+    or amplified step). ``hs``: the 6 floats of h_S or ``None``."""
+    dx, dy, dz, wx, wy, wz, ex, ey, ez, ep, _ = err
     en = math.sqrt(ex * ex + ey * ey + ez * ez)
     ux, uy, uz = ex / en, ey / en, ez / en
     uw = ux * wx + uy * wy + uz * wz
     tx, ty, tz = wx - ux * uw, wy - uy * uw, wz - uz * uw  # M_ω ω = (1 − u uᵀ) ω
     # s = uᵀ J_ω h for h_J (and h_S): the redundant twists (1 − T) J h are s [0; u]
-    jw = (ux * j[3] + uy * j[4] + uz * j[5]).tolist()
-    ql = q.tolist()
-    mid, w = p[MID : MID + 6], p[W : W + 6]
-    sj = sum(a * (wi * (m - qi)) for a, wi, m, qi in zip(jw, w, mid, ql, strict=True))
-    ss = sum(a * b for a, b in zip(jw, p[HS : HS + 6], strict=True)) if flags & USE_HS else 0.0
+    # (written out for the six joints: a generator per sum costs more than its arithmetic;
+    # the same left-to-right sums)
+    j3, j4, j5 = j.tolist()[3:]
+    a0, a1, a2, a3, a4, a5 = (ux * a + uy * b + uz * c for a, b, c in zip(j3, j4, j5, strict=True))
+    q0, q1, q2, q3, q4, q5 = ql
+    m0, m1, m2, m3, m4, m5 = mid
+    w0, w1, w2, w3, w4, w5 = w
+    sj = (
+        a0 * (w0 * (m0 - q0))
+        + a1 * (w1 * (m1 - q1))
+        + a2 * (w2 * (m2 - q2))
+        + a3 * (w3 * (m3 - q3))
+        + a4 * (w4 * (m4 - q4))
+        + a5 * (w5 * (m5 - q5))
+    )
+    ss = 0.0
+    if hs is not None:
+        h0, h1, h2, h3, h4, h5 = hs
+        ss = a0 * h0 + a1 * h1 + a2 * h2 + a3 * h3 + a4 * h4 + a5 * h5
     rhs = np.array([[dx, 0.0], [dy, 0.0], [dz, 0.0], [tx, ux], [ty, uy], [tz, uz]])
-    try:
-        x = np.linalg.solve(j, rhs)
-    except np.linalg.LinAlgError:
-        return _FALLBACK
-    x1, x2 = x.T.tolist()
-    n1 = math.sqrt(sum(v * v for v in x1))
-    n2 = math.sqrt(sum(v * v for v in x2))
+    x, info = _gesv_gesdd()[0](j, rhs)[2:]
+    if info != 0:
+        return None
+    (b0, c0), (b1, c1), (b2, c2), (b3, c3), (b4, c4), (b5, c5) = x.tolist()
+    n1 = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3 + b4 * b4 + b5 * b5)
+    n2 = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3 + c4 * c4 + c5 * c5)
     # the reference's guard: finite, and ‖x‖/‖rhs‖ ≤ 1/eps on every live right-hand side
     if not (math.isfinite(n1) and math.isfinite(n2)):
-        return _FALLBACK
+        return None
     amp = 0.0
     nr1 = math.sqrt(ep * ep + tx * tx + ty * ty + tz * tz)
     if nr1 > 1e-300:
@@ -208,16 +240,45 @@ def _twa_core_py(j, h, prm, q, q_out, flags):
     for sv in (sj, ss):
         if abs(sv) * en > 1e-300:
             amp = max(amp, abs(sv) * n2 / (abs(sv) * en))
-    if amp * p[EPS] > 1.0:
-        return _FALLBACK
+    if amp * eps > 1.0:
+        return None
     c = sj + ss
-    dq = [a + c * b for a, b in zip(x1, x2, strict=True)]
-    big = max(abs(v) for v in dq)
-    scale = p[MAX_STEP] / big if big > p[MAX_STEP] else 1.0
-    q_out[:] = [qi + scale * v for qi, v in zip(ql, dq, strict=True)]
-    prm[PARTS] += scale * n1
-    prm[PARTS + 1] += scale * abs(sj) * n2
-    prm[PARTS + 2] += scale * abs(ss) * n2
+    d0, d1, d2, d3, d4, d5 = (
+        b0 + c * c0,
+        b1 + c * c1,
+        b2 + c * c2,
+        b3 + c * c3,
+        b4 + c * c4,
+        b5 + c * c5,
+    )
+    big = max(abs(d0), abs(d1), abs(d2), abs(d3), abs(d4), abs(d5))
+    s = max_step / big if big > max_step else 1.0
+    q_new = [q0 + s * d0, q1 + s * d1, q2 + s * d2, q3 + s * d3, q4 + s * d4, q5 + s * d5]
+    return q_new, s * n1, s * abs(sj) * n2, s * abs(ss) * n2
+
+
+def _twa_core_py(j, h, prm, q, q_out, flags):
+    """The twa core with python floats (:func:`_tilt_py` and :func:`_step_py`, the layout
+    above)."""
+    p = prm.tolist()
+    err = _tilt_py(h, p[PD : PD + 3], p[ED : ED + 3])
+    if err is None:
+        return _FALLBACK
+    ep, eo = err[9], err[10]
+    prm[EP] = ep
+    prm[EO] = eo
+    if flags & MUST_STOP or (flags & CAN_CONV and ep <= p[TOL_POS] and eo <= p[TOL_TILT]):
+        return _STOP
+    if flags & ERROR_ONLY:
+        return _STEP
+    hs = p[HS : HS + 6] if flags & USE_HS else None
+    st = _step_py(j, err, q.tolist(), p[MID : MID + 6], p[W : W + 6], hs, p[EPS], p[MAX_STEP])
+    if st is None:
+        return _FALLBACK
+    q_out[:] = st[0]
+    prm[PARTS] += st[1]
+    prm[PARTS + 1] += st[2]
+    prm[PARTS + 2] += st[3]
     return _STEP
 
 
@@ -923,8 +984,11 @@ class FastKernel:
         self._zeros = np.zeros(6)
         self._prm2 = None  # the point core's parameters and state (advance_twa)
         self.evaluations = 0
+        self._j0, self._s0 = None, None  # the last Jacobian whose SVD was taken, its values
+        self._consts = (s.tol_pos, s.tol_tilt, s.damping.eps, s.max_step)
+        self._mid_list = self.mid.tolist()
         self.solve_point = {
-            "twa": self._solve_twa,
+            "twa": self._solve_twa if backend == "numba" else self._solve_twa_py,
             "rmrc": self._solve_full,
             "augmented": self._solve_full,
         }[state.method.fused]
@@ -951,10 +1015,32 @@ class FastKernel:
         return self._kin
 
     def sigma(self) -> np.ndarray:
-        """Singular values of the cached Jacobian (one SVD per posture)."""
+        """Singular values of the cached Jacobian (one SVD per posture, LAPACK's ``dgesdd``
+        as ``np.linalg.svd``); the Jacobian and its values are kept for :meth:`_cannot_fire`."""
         if self._sigma is None:
-            self._sigma = np.linalg.svd(self._kin[0], compute_uv=False)
+            jac = self._kin[0]
+            s, info = _gesv_gesdd()[1](jac, compute_uv=0)[1::2]
+            self._sigma = s if info == 0 else np.linalg.svd(jac, compute_uv=False)
+            self._j0, self._s0 = jac, self._sigma.tolist()
         return self._sigma
+
+    def _cannot_fire(self) -> bool:
+        """Whether ω_ps < ω_o is certain at the cached Jacobian without its SVD: Weyl's bound
+        from the last Jacobian whose singular values were taken (the point core's
+        ``latch_cannot_fire``, same margins)."""
+        s0 = self._s0
+        if s0 is None:
+            return False
+        diff = (self._kin[0] - self._j0).ravel()
+        d = math.sqrt(float(diff @ diff)) + 1e-12 * s0[0]
+        lo = s0[5] - d
+        if not lo > 0.0:
+            return False
+        prod = 1.0
+        for v in s0:
+            prod *= v - d
+        omega_o = self.state.settings.omega_o
+        return ((s0[0] + d) / lo) / prod < omega_o * omega_o * (1.0 - 1e-9)
 
     # ------------------------------------------------------------------ twa, whole stretches
 
@@ -1072,12 +1158,60 @@ class FastKernel:
     # ------------------------------------------------------------------ twa
 
     def _singularity_term(self, q, k):
-        """The reference's h_S at ``q`` (latch update included) or ``None`` when zero."""
+        """The reference's h_S at ``q`` (latch update included) or ``None`` when zero. With
+        the latch off and ω_ps < ω_o certain (:meth:`_cannot_fire`) the latch stays off
+        without an SVD."""
         latch = self.state.latch
-        ps = indices_from_sigma(self.sigma()).ps
+        if latch.theta_ts is None and self._sigma is None and self._cannot_fire():
+            return None
+        s = self.sigma().tolist()
+        mom = 1.0
+        for v in s:
+            mom *= v
+        ps = math.inf if s[-1] <= 0.0 or mom <= 0.0 else math.sqrt((s[0] / s[-1]) / mom)
         if latch.update(q, ps):
             return latch.term(q, ps, k)
         return None
+
+    def _solve_twa_py(self, i, q, w, k):
+        """The numpy backend's point: :func:`_tilt_py` once per posture, the stop rule, the
+        latch (:meth:`_singularity_term`) and :func:`_step_py`, python floats between the
+        Pinocchio pass and LAPACK; a reference iteration where the core hands over."""
+        state = self.state
+        prm, latch = self.prm, state.latch
+        pd, ed = self.pd[i].tolist(), self.ed[i].tolist()
+        wl = w.tolist()
+        use_k = any(v != 0.0 for v in k.tolist())
+        fixed, cap = state.budget(i)
+        tol_pos, tol_tilt, eps, max_step = self._consts
+        mid = self._mid_list
+        pt = pj = psg = 0.0
+        damped_any = sing_any = False
+        it = 0
+        while True:
+            jac, hom = self.kinematics(q)
+            err = _tilt_py(hom, pd, ed)
+            st = None
+            if err is not None:
+                ep, eo = err[9], err[10]
+                if it >= cap or (fixed is None and it >= 1 and ep <= tol_pos and eo <= tol_tilt):
+                    break
+                hs = self._singularity_term(q, k) if use_k else None
+                st = _step_py(jac, err, q.tolist(), mid, wl, None if hs is None else hs.tolist(),
+                              eps, max_step)  # fmt: skip
+            if st is None:  # the reference iteration (damped step, antiparallel axis)
+                q, parts, damped = self._reference_iteration(i, q, w, k, it, cap, fixed)
+                if parts is None:
+                    ep, eo = prm[EP], prm[EO]
+                    break
+                pt, pj, psg = pt + parts[0], pj + parts[1], psg + parts[2]
+                damped_any |= damped
+            else:
+                q = np.array(st[0])
+                pt, pj, psg = pt + st[1], pj + st[2], psg + st[3]
+            sing_any |= latch.active
+            it += 1
+        return self._record(i, q, it, ep, eo, None, (pt, pj, psg), damped_any, sing_any)
 
     def _flags(self, it: int, cap: int, fixed: int | None) -> int:
         """The core's stop flags for iteration ``it`` (the stop rule of
