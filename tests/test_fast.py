@@ -484,3 +484,60 @@ def test_weyl_bound_never_hides_a_latch(rng):
         if trial == 0:
             assert not cannot_fire(j, p)  # nothing kept yet
     assert skipped > 100
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_antiparallel_start_axis_takes_the_reference_iteration(backend, monkeypatch):
+    """A first point whose desired axis is the tool axis reversed: the fused kernel hands
+    those iterations to the reference (its tilt_vector), same numbers."""
+    robot = load_robot("fanuc_m16ib", tool=[0.0, 0.0, 0.15, 0.0, 0.0, 0.0])
+    from twa_pin.model.kinematics import tcp_pose
+
+    q0 = np.array([0.2, 0.3, -0.2, 0.4, -0.8, 0.3])
+    pose = tcp_pose(robot, q0)
+    n = 8
+    p = pose.translation + np.outer(np.linspace(0, 0.01, n), pose.rotation[:, 0])
+    e = np.tile(-pose.rotation[:, 2], (n, 1))
+    path = ToolPath(np.linspace(0, 1, n), p, e, name="flip")
+    ref = follow_path(robot, path, q0, kernel="reference", w=0.01)
+    calls = {"n": 0}
+    original = fast.FastKernel._reference_iteration
+
+    def counted(self, *args):
+        calls["n"] += 1
+        return original(self, *args)
+
+    monkeypatch.setattr(fast.FastKernel, "_reference_iteration", counted)
+    res = _run(robot, path, q0, backend, monkeypatch, w=0.01)
+    _same(res, ref)
+    assert calls["n"] >= 1
+
+
+def test_python_weyl_bound_never_hides_a_latch_and_equals_the_compiled_one(rng):
+    """The numpy backend's copy of the bound (:meth:`FastKernel._cannot_fire`): where it skips
+    the SVD, LAPACK's ω_ps < ω_o; and it decides as the point core's compiled copy does."""
+    from types import SimpleNamespace
+
+    from twa_pin.model.kinematics import indices_from_sigma
+
+    compiled = fast.compiled_latch_cannot_fire() if fast.numba_available() else None
+    kernel = object.__new__(fast.FastKernel)
+    p = np.zeros(fast.P2_SIZE)
+    skipped = 0
+    for _ in range(1000):
+        j0 = rng.normal(size=(6, 6)) * rng.uniform(0.05, 2.0, size=6)
+        j = j0 + 10.0 ** rng.uniform(-6, -1) * rng.normal(size=(6, 6))
+        omega_o = rng.uniform(1.0, 8.0)
+        kernel.state = SimpleNamespace(settings=SimpleNamespace(omega_o=omega_o))
+        kernel._kin, kernel._j0 = (j, np.eye(4)), j0
+        kernel._s0 = np.linalg.svd(j0, compute_uv=False).tolist()
+        skip = kernel._cannot_fire()
+        if skip:
+            skipped += 1
+            assert indices_from_sigma(np.linalg.svd(j, compute_uv=False)).ps < omega_o
+        if compiled is not None:
+            p[fast.OMEGA_O], p[fast.KEEP] = omega_o, 1.0
+            p[fast.SIG0 : fast.SIG0 + 6] = kernel._s0
+            p[fast.J0 : fast.J0 + 36] = j0.ravel()
+            assert compiled(j, p) == skip
+    assert skipped > 50
