@@ -206,8 +206,17 @@ def _step_py(j, err, ql, mid, w, hs, eps, max_step):
     # s = uᵀ J_ω h for h_J (and h_S): the redundant twists (1 − T) J h are s [0; u]
     # (written out for the six joints: a generator per sum costs more than its arithmetic;
     # the same left-to-right sums)
-    j3, j4, j5 = j.tolist()[3:]
-    a0, a1, a2, a3, a4, a5 = (ux * a + uy * b + uz * c for a, b, c in zip(j3, j4, j5, strict=True))
+    (g0, g1, g2, g3, g4, g5), (h0, h1, h2, h3, h4, h5), (k0, k1, k2, k3, k4, k5) = j.tolist()[3:]
+    a0, a1, a2 = (
+        ux * g0 + uy * h0 + uz * k0,
+        ux * g1 + uy * h1 + uz * k1,
+        ux * g2 + uy * h2 + uz * k2,
+    )
+    a3, a4, a5 = (
+        ux * g3 + uy * h3 + uz * k3,
+        ux * g4 + uy * h4 + uz * k4,
+        ux * g5 + uy * h5 + uz * k5,
+    )
     q0, q1, q2, q3, q4, q5 = ql
     m0, m1, m2, m3, m4, m5 = mid
     w0, w1, w2, w3, w4, w5 = w
@@ -221,8 +230,8 @@ def _step_py(j, err, ql, mid, w, hs, eps, max_step):
     )
     ss = 0.0
     if hs is not None:
-        h0, h1, h2, h3, h4, h5 = hs
-        ss = a0 * h0 + a1 * h1 + a2 * h2 + a3 * h3 + a4 * h4 + a5 * h5
+        e0, e1, e2, e3, e4, e5 = hs
+        ss = a0 * e0 + a1 * e1 + a2 * e2 + a3 * e3 + a4 * e4 + a5 * e5
     rhs = np.array([[dx, 0.0], [dy, 0.0], [dz, 0.0], [tx, ux], [ty, uy], [tz, uz]])
     x, info = _gesv_gesdd()[0](j, rhs)[2:]
     if info != 0:
