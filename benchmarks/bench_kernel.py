@@ -131,6 +131,35 @@ def print_rows(out: dict) -> None:
           "SVD+latch: the own run's remainder per point)")  # fmt: skip
 
 
+def markdown(out: dict) -> list[str]:
+    """The RESULTS.md section of these rows."""
+    it = out["iterations"]
+    md = [
+        "",
+        "## Cost per path point by kernel (issue 15, benchmarks/bench_kernel.py)",
+        "",
+        "The saddle weld's whole `follow_path` (own settings w = k = 0.01, fixed start), CPU "
+        "µs per point, best of repeats, the floor in the same process "
+        f"({out['floor_us']:.2f} µs). Iterations per point: {it['own']:.2f} (own), "
+        f"{it['k=0']:.2f} (k = 0), {it['w=k=0']:.2f} (w = k = 0). *µs/iter*: an iteration "
+        "without singular values (from the k = 0 and w = k = 0 runs); *fixed*: per point (the "
+        "record's SVD, the record, the Result); *SVD + latch*: the rest of the own run. "
+        "*compiled chain*: the stretch core evaluates the arm's kinematics itself (from the "
+        "Pinocchio model's numbers, pinned to Pinocchio by tests); *Pinocchio pass*: "
+        "`TWA_PIN_CHAIN=0`, Pinocchio called from Python at every iteration.",
+        "",
+        "| kernel | µs / point | × floor | µs / iter | fixed µs / point | SVD + latch µs / point |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, r in out["rows"].items():
+        md.append(
+            f"| {name} | {r['us_per_point']:.1f} | {r['vs_floor']:.1f} | "
+            f"{r['us_per_iteration_no_svd']:.2f} | {r['fixed_us_per_point']:.1f} | "
+            f"{r['svd_latch_us_per_point']:.1f} |"
+        )
+    return md
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     quick = "--quick" in argv

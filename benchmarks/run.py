@@ -408,6 +408,10 @@ def main(argv=None) -> int:
     import bench_user
 
     out["user"] = bench_user.measure_all(quick=args.quick)
+    import bench_kernel  # cost per point by kernel, where it goes (issue 15, target 1)
+
+    out["kernel"] = bench_kernel.kernel_costs(2 if args.quick else 3, args.quick)
+    bench_kernel.print_rows(out["kernel"])
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "--short", "HEAD"],
@@ -487,8 +491,10 @@ def user_target_lines(u: dict, numba_startup_s: float | None = None) -> list[str
         f"iterations + singular values + records + Result) / floor, numba = "
         f"{c['numba_vs_floor']:.1f} (target ≤ 12): {_ok(c['numba_vs_floor'] <= 12)}",
         f"the same without numba (numpy backend) = {c['numpy_vs_floor']:.0f} (target ≤ 40): "
-        f"{_ok(c['numpy_vs_floor'] <= 40)} — the numpy backend keeps a numpy SVD per posture "
-        "(k > 0) and the Python per-point loop; only the numba path was rebuilt",
+        f"{_ok(c['numpy_vs_floor'] <= 40)} — python floats between one Pinocchio pass and "
+        "one LAPACK dgesv per iteration (≈ 10 µs an iteration) at 5.2 iterations a point, "
+        "plus an SVD where the latch may fire and one per point for its record (see *Cost "
+        "per path point by kernel*)",
         f"solve --scenario m710_saddle_weld, CPU / bare import ({e[imp]['cpu_s']:.2f} s) = "
         f"{plots:.1f} with plots (target ≤ 8): {_ok(plots <= 8)}; {bare:.1f} with --no-plots "
         f"(target ≤ 4): {_ok(bare <= 4)} — fixed costs measured in this run: numba start-up "
@@ -714,6 +720,10 @@ def markdown(out: dict, lines: list[str]) -> str:
             f"({pk['pink_points_reached']} points reached within 50 steps).",
         ]
     md += user_markdown(out["user"]) if out.get("user") else []
+    if out.get("kernel"):
+        import bench_kernel
+
+        md += bench_kernel.markdown(out["kernel"])
     md += ["", "## Whole paths", "",
            "`follow_path` of each scenario (its own k; `k=0` rows as named), wall time, best "
            "of repeats, the initial posture search included when the scenario gives no q0.",
