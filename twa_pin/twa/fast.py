@@ -27,9 +27,28 @@ that iteration (:func:`twa_pin.twa.point.reference_step`, damped pseudo-inverse)
 the antiparallel tool axis of :func:`twa_pin.model.frames.tilt_vector`. The result equals the
 reference loop's to rounding (``tests/test_fast.py``: joint trajectories to 1e-10).
 
-Backends of the twa core: ``"numpy"`` (pure python floats + numpy/LAPACK, always available) and
-``"numba"`` (the same arithmetic compiled, the optional ``fast`` extra: ``pip install numba``),
-chosen by :func:`make_kernel`; ``TWA_PIN_NUMBA=0`` forces the numpy one.
+Backends of the twa core: ``"numpy"`` (python floats, one Pinocchio pass and one LAPACK
+``dgesv`` per iteration through scipy, always available) and ``"numba"`` (the same arithmetic
+compiled, the optional ``fast`` extra: ``pip install numba``), chosen by :func:`make_kernel`;
+``TWA_PIN_NUMBA=0`` forces the numpy one.
+
+Where a run's time went, and what removed it (issue 15, ``benchmarks/bench_kernel.py``):
+
+* on the calibrated saddle (TCP 0.30 m off joint 6's axis) a point takes about 5 iterations,
+  not 2: the redundant spin of every iteration (about 1e-3 rad, applied at every iteration as
+  line 9 does) moves the TCP by a second-order ½ s² · 0.3 m ≈ 1e-7 m, the position tolerance,
+  so the error stalls at the tolerance until the net redundant step shrinks. That count is
+  the algorithm's (SPEC §2: stop at tolerance, the redundant term at every iteration); the
+  kernel does not change it;
+* with numba, the Pinocchio pass from Python and the dispatch of the compiled core cost more
+  than the iteration's arithmetic: for arms that are a serial chain of six revolute joints the
+  stretch core evaluates the chain itself (:func:`serial_chain`, in Pinocchio's order of
+  operations, pinned to Pinocchio by ``tests/test_fast.py``), one compiled call per 256
+  points; ``TWA_PIN_CHAIN=0`` keeps the Pinocchio pass per iteration;
+* with a singularity weight, the latch of eq. (4.9) needs ω_ps at every posture: the SVD is
+  skipped where Weyl's inequality (``|σᵢ(J) − σᵢ(J₀)| ≤ ‖J − J₀‖_F``, J₀ the last Jacobian whose
+  singular values were taken) proves ω_ps < ω_o with the latch off, where the exact value
+  would leave it off too; the record of a point still gets its exact singular values.
 
 The kernel talks to the path follower through one typed object,
 :class:`twa_pin.twa.point.FollowState` (settings, latch, virtual joint, budget), and covers the
