@@ -55,9 +55,10 @@ The kernel talks to the path follower through one typed object,
 registry entries whose ``fused`` names one of its cores (:data:`twa_pin.twa.solvers.FUSED_CORES`).
 
 Blocks that stay repeated here, each pinned equal to its one home by ``tests/test_fast.py``:
-the tilt error, the stopping rule, the step scaling, h_J and the amplification guard inside the
-two twa cores (python floats and numba: a call into the shared function would cost more than
-the arithmetic it replaces), and the LU solve written out in the numba core.
+the Weyl bound (python and numba), the tilt error, the stopping rule, the step scaling, h_J and
+the amplification guard inside the two twa cores (python floats and numba: a call into the
+shared function would cost more than the arithmetic it replaces), and the LU solve written out
+in the numba core.
 """
 
 from __future__ import annotations
@@ -1078,9 +1079,11 @@ class FastKernel:
         return self.backend == "numba" and self.state.method.fused == "twa"
 
     def advance_twa(self, i, stop, q, w_prof, k_prof, table, progress=None):
-        """Points ``i .. stop-1`` (``i ≥ 1``) with the compiled point core: one compiled call
-        per Pinocchio pass, the records written into ``table`` (rows of
-        :func:`twa_pin.twa.point.record_columns`) and ``progress(i, N)`` every 256 points.
+        """Points ``i .. stop-1`` (``i ≥ 1``) with the compiled point core: with the compiled
+        chain (:func:`serial_chain`) up to 256 points per compiled call (:meth:`_advance_chain`;
+        ``robot.data`` is then not updated), else one compiled call per Pinocchio pass; the
+        records written into ``table`` (rows of :func:`twa_pin.twa.point.record_columns`) and
+        ``progress(i, N)`` every 256 points.
 
         Returns:
             ``(i, q, why)``: the next point to solve, the posture there, and ``None`` (reached
