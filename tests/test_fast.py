@@ -61,6 +61,21 @@ def test_saddle_weld_same_trajectory(saddle, method, backend, monkeypatch):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", ["twa", "augmented"])
+def test_both_redundant_step_rules_same_trajectory(saddle, method, backend, monkeypatch):
+    """h on the first iteration only (the default) and on every iteration: the kernels follow
+    the reference in both, the θ_Ts latch included (k > 0, ω_o low enough to act)."""
+    sc, robot, q0 = saddle
+    for rule in ("first", "every"):
+        kw = dict(method=method, w=sc.w, k=0.01, omega_o=3.0, redundant_step=rule)
+        ref = follow_path(robot, sc.path, q0, kernel="reference", **kw)
+        res = _run(robot, sc.path, q0, backend, monkeypatch, **kw)
+        _same(res, ref)
+        if method == "twa":
+            assert ref.singular_active.any()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_sphere_milling_with_singularity_term(sphere, backend, monkeypatch):
     """Second scenario, k > 0 (per-posture SVD and the θ_Ts latch), fixed-iteration mode."""
     sc, robot, q0 = sphere
@@ -124,10 +139,15 @@ def test_random_robots_same_trajectory(rng, tmp_path, backend, monkeypatch):
                 ref = follow_path(robot, path, q0, method=method, w=w, kernel="reference")
             except Exception:  # unreachable / singular random arm: not a kernel question
                 continue
+            if np.any(ref.iterations >= 50):
+                # a near-singular arm whose point stops at the iteration cap, above tolerance:
+                # the solvers' rounding (LU here, SVD there), amplified by ~1/σ_min over 50
+                # non-converging corrections, decides the rest of the run; not a kernel question
+                continue
             res = _run(robot, path, q0, backend, monkeypatch, method=method, w=w)
             _same(res, ref, tol=1e-9)
             done += 1
-    assert done >= 6
+    assert done >= 12
 
 
 def test_kernel_setting_and_dispatch(saddle, monkeypatch):

@@ -121,6 +121,41 @@ def test_weight_profile_and_callback(m16, path):
     np.testing.assert_allclose(c.weights, 0.02)
 
 
+def test_redundant_step_first_is_one_rate_step_per_point(m16, path):
+    """With h on the first iteration only, the self-motion of a point does not depend on how
+    many task corrections it needs: a tolerance 1000x tighter gives the same trajectory to
+    within the tolerance. With h at every iteration it does not (each correction moves the
+    spin again)."""
+
+    def spread(rule):
+        a = follow_path(m16, path, w=0.05, redundant_step=rule, tol_pos=1e-7, tol_tilt=1e-7)
+        b = follow_path(m16, path, w=0.05, redundant_step=rule, tol_pos=1e-10, tol_tilt=1e-10)
+        assert b.iterations.sum() > a.iterations.sum()
+        return float(np.abs(a.q - b.q).max())
+
+    assert spread("first") < 1e-5
+    assert spread("every") > 100 * spread("first")
+    with pytest.raises(InputError, match="unknown redundant_step"):
+        follow_path(m16, path, redundant_step="sometimes")
+
+
+def test_saddle_weld_has_no_joint_jump():
+    """The calibrated saddle weld (TCP off joint 6's axis, eq 4.9 on): with h once per point
+    no joint jumps; with h at every iteration the points where the latch lets go take 50
+    corrections and joint 6 jumps by tens of degrees in one 0.07 s sample."""
+    from twa_pin.scenarios import get_scenario
+
+    sc = get_scenario("m710_saddle_weld")
+    robot, full = sc.make_robot(), sc.full_path()
+
+    def peak(rule):
+        r = follow_path(robot, full, sc.q0, w=sc.w, k=sc.k, redundant_step=rule)
+        return float(np.degrees(np.abs(np.diff(r.q, axis=0)).max(1) / np.diff(r.t)).max())
+
+    assert peak("first") < 30.0
+    assert peak("every") > 300.0
+
+
 def test_settings_defaults_are_the_thesis_ones():
     s = Settings()
     assert s.w == 0.01 and s.omega_o == 5.0 and s.method == "twa"

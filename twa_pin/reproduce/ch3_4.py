@@ -177,7 +177,10 @@ def table_3_2(iterations: int = 20, sc: Scenario | None = None) -> tuple[str, di
 
         sc = get_scenario("puma_circle", **PUMA_TABLE_3_2_START)
     runs = {
-        m: run_scenario(sc, m, path=sc.path, method=m, fixed_iterations=iterations)
+        # line 9 at every one of the fixed iterations: Table 3.2 measures exactly that
+        m: run_scenario(
+            sc, m, path=sc.path, method=m, fixed_iterations=iterations, redundant_step="every"
+        )
         for m in ("augmented", "twa")
     }
     n = min(len(r.result) if r.result is not None else 0 for r in runs.values())

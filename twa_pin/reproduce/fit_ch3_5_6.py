@@ -321,7 +321,14 @@ def fit_ch3_puma(iterations: int = 20, spins: int = 12) -> list[Candidate]:
             sc = get_scenario("puma_circle", limits=limits, q0=q)
             numbers = {"limits": limits}
             for m in ("twa", "augmented"):
-                run = run_scenario(sc, m, path=sc.path, method=m, fixed_iterations=iterations)
+                run = run_scenario(
+                    sc,
+                    m,
+                    path=sc.path,
+                    method=m,
+                    fixed_iterations=iterations,
+                    redundant_step="every",  # Table 3.2's literal line 9, as table_3_2
+                )
                 res = run.result
                 ok = run.complete and res is not None and res.within_limits()
                 numbers[f"{m}_within"] = bool(ok)

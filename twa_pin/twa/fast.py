@@ -55,6 +55,7 @@ from .iteration import should_stop, step_scale
 from .point import (
     FollowState,
     PointRecord,
+    carries_secondary,
     record_columns,
     reference_step,
     solve_point_reference,
@@ -354,7 +355,8 @@ IT, SIG_VALID, SIG, LATCH_ON, TS, SING_ANY = 44, 45, 46, 52, 53, 59
 LATCH0, TS0 = 60, 61  # the latch at the start of the point (to redo it on a fallback)
 VWARM, VCOUNT = 67, 103  # right singular vectors of the last SVD (warm start), calls since reset
 CUR_I, STOP_AT = 104, 105  # the point being solved; the end of the stretch (exclusive)
-P2_SIZE = 106
+EVERY = 106  # 1: h at every iteration (redundant_step "every"), 0: at the first only
+P2_SIZE = 107
 #: The warm start is reset to the identity every this many SVDs (rounding drift of V).
 V_RESET = 256
 _STOP_FAIL = 3  # the point stops the run (UnreachablePoint, a non-finite posture)
@@ -491,6 +493,10 @@ def _point_core():
                 p[PD + c] = pd[i, c]
                 p[ED + c] = ed[i, c]
             it = p[IT]
+            secondary = it == 0.0 or p[EVERY] > 0.0  # carries_secondary
+            if not secondary:
+                for c in range(6):
+                    p[W + c] = 0.0
             if it == 0.0:
                 p[LATCH0] = p[LATCH_ON]
                 for c in range(6):
@@ -542,7 +548,7 @@ def _point_core():
             flags = 0
             use_k = False
             for c in range(6):
-                if kp[i, c] != 0.0:
+                if kp[i, c] != 0.0 and secondary:
                     use_k = True
             if use_k:
                 if p[SIG_VALID] == 0.0:
@@ -689,6 +695,7 @@ class FastKernel:
         prm[IT] = prm[SING_ANY] = prm[SIG_VALID] = prm[LATCH_ON] = 0.0
         fixed = s.fixed_iterations
         prm[OMEGA_O] = s.omega_o
+        prm[EVERY] = 1.0 if s.redundant_step == "every" else 0.0
         prm[CAP] = fixed if fixed is not None else s.max_iter
         prm[CAN_CONV_P] = 1.0 if fixed is None else 0.0
         prm[FAIL_POS], prm[FAIL_TILT] = s.fail_pos, s.fail_tilt
@@ -768,7 +775,10 @@ class FastKernel:
         while True:
             jac, hom = self.kinematics(q)
             flags = self._flags(it, cap, fixed)
-            if use_k and not flags & MUST_STOP:
+            secondary = carries_secondary(state.settings, it)
+            if it == 1 and not secondary:  # task-only corrections from here on
+                prm[W : W + 6] = 0.0
+            if use_k and secondary and not flags & MUST_STOP:
                 # the reference updates the latch only when it takes a step: ask the core for
                 # the stop decision first
                 if core(jac, hom, prm, q, out, flags | ERROR_ONLY) == _STOP:
@@ -810,7 +820,9 @@ class FastKernel:
         if should_stop(it, cap, fixed, ep, eo, s.tol_pos, s.tol_tilt):
             return q, None, False
         e = pose.rotation[:, 2].copy()
-        dq, parts, damped = reference_step(state, jac, t, e, q, w, k, self.sigma)
+        dq, parts, damped = reference_step(
+            state, jac, t, e, q, w, k, self.sigma, carries_secondary(s, it)
+        )
         return q + dq, parts, damped
 
     # ------------------------------------------------------------------ rmrc, augmented
@@ -837,8 +849,10 @@ class FastKernel:
             if should_stop(it, cap, fixed, ep, eo, s.tol_pos, s.tol_tilt):
                 break
             e = hom[:3, 2].copy()
-            if virtual:
+            if virtual and carries_secondary(s, it):
                 dq, parts, damped = self._augmented_step(jac, t, e, q, w, k, use_k)
+            elif virtual:  # a task-only correction
+                dq, parts, damped = self._augmented_step(jac, t, e, q, 0.0 * w, k, False)
             else:
                 dq, parts, damped = self._rmrc_step(jac, t)
             q = q + dq

@@ -14,9 +14,13 @@ At each path point ``k`` (desired TCP position ``p_d`` and tool axis ``e_d``):
 3. line 9: ``Δθ`` of the chosen method; ``θ ⇐ θ + Δθ``.
 
 Stopping rule (SPEC §2): per point, iterate until the task error is below ``tol_pos`` [m]
-and ``tol_tilt`` [rad] — at least one step is taken so the redundant term acts at every point,
-as line 9 does — or until ``max_iter``. With ``fixed_iterations`` set, exactly that many
-steps per point (Table 3.2's mode). The start posture ``q0`` is a seed: the first point is
+and ``tol_tilt`` [rad] — at least one step is taken so the redundant term acts at every point
+— or until ``max_iter``. With ``fixed_iterations`` set, exactly that many steps per point
+(Table 3.2's mode). The secondary term ``h`` rides on the **first** iteration of a point; the
+others are task-only corrections (``redundant_step="first"``, the default): the self-motion of
+a point is then one rate step, not one per correction — with ``"every"`` (line 9 read
+literally, Table 3.2) a point that needs many corrections moves the spin that many times, which
+is where the 500–700 deg/s joint-6 jumps of the saddle weld came from (docs/conventions.md). The start posture ``q0`` is a seed: the first point is
 always solved to tolerance (up to ``FIRST_POINT_MAX_ITER`` iterations). A point still off by
 more than ``fail_pos`` / ``fail_tilt`` after ``max_iter`` is unreachable:
 :class:`twa_pin.errors.UnreachablePoint` is raised with the result up to that point.

@@ -32,6 +32,7 @@ __all__ = [
     "PointRecord",
     "PointRecords",
     "record_columns",
+    "carries_secondary",
     "reference_step",
     "rot_z",
     "solve_point_reference",
@@ -235,8 +236,22 @@ def singularity_term(
     return slope * (k * u)
 
 
+def carries_secondary(settings, it: int) -> bool:
+    """Whether iteration ``it`` of a point carries the secondary term ``h``
+    (:attr:`twa_pin.twa.settings.Settings.redundant_step`): the first one, or every one."""
+    return it == 0 or settings.redundant_step == "every"
+
+
 def reference_step(
-    state: FollowState, jac, t, e, q, w, k, sigma: Callable[[], np.ndarray]
+    state: FollowState,
+    jac,
+    t,
+    e,
+    q,
+    w,
+    k,
+    sigma: Callable[[], np.ndarray],
+    secondary: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """One line-9 displacement of the registry's method, scaled to ``max_step``.
 
@@ -244,16 +259,21 @@ def reference_step(
         jac: ``(6, n)`` TCP Jacobian ``[v; ω]`` at ``q``; ``t`` ``(6,)`` task twist error;
             ``e`` ``(3,)`` tool axis; ``w``, ``k`` ``(n,)`` weights; ``sigma()`` the singular
             values of ``jac`` (called only when needed).
+        secondary: ``False`` for a task-only correction (``h = 0``: no h_J, no clearance
+            term, no h_S and no latch update; :func:`carries_secondary`).
 
     Returns:
         ``(dq (n,) over the real joints, parts (3,), damped)``; a virtual joint's share is
         added to ``state.theta_v``.
     """
     s = state.settings
-    h_j = joint_limit_term(q, state.mid, w)
-    if state.clearance is not None:  # the clearance task along the spin, with the h_J part
-        h_j = h_j + clearance_term(state.clearance, q, jac, e)[0]
-    h_s = singularity_term(state, jac, e, q, k, sigma)
+    if secondary:
+        h_j = joint_limit_term(q, state.mid, w)
+        if state.clearance is not None:  # the clearance task along the spin, with the h_J part
+            h_j = h_j + clearance_term(state.clearance, q, jac, e)[0]
+        h_s = singularity_term(state, jac, e, q, k, sigma)
+    else:
+        h_j = h_s = np.zeros(state.robot.n)
     proj = task_projector(state.task, e)
     st = state.method.step(StepInput(jac, t, e, proj, h_j, h_s, s.damping))
     scale = step_scale(st.dq, s.max_step)
@@ -282,7 +302,15 @@ def solve_point_reference(
             break
         e = pose.rotation[:, 2].copy()
         dq, parts, damped = reference_step(
-            state, jac, t, e, q, w, k, lambda jac=jac: np.linalg.svd(jac, compute_uv=False)
+            state,
+            jac,
+            t,
+            e,
+            q,
+            w,
+            k,
+            lambda jac=jac: np.linalg.svd(jac, compute_uv=False),
+            carries_secondary(s, it),
         )
         q = q + dq
         parts_sum += parts

@@ -16,11 +16,13 @@ from .projectors import get_task
 from .secondary import DEFAULT_OMEGA_O, SINGULARITY_TASKS
 from .solvers import Damping, check_method
 
-__all__ = ["KERNELS", "Settings", "check_kernel"]
+__all__ = ["KERNELS", "REDUNDANT_STEPS", "Settings", "check_kernel"]
 
 #: ``auto``: the fused kernel of :mod:`twa_pin.twa.fast` where it applies, else the reference
 #: loop; ``fast``: the fused kernel or an :class:`InputError`; ``reference``: always the loop.
 KERNELS = ("auto", "fast", "reference")
+#: The iterations of a path point that carry the secondary term (:attr:`Settings.redundant_step`).
+REDUNDANT_STEPS = ("first", "every")
 
 
 def check_kernel(kernel: str) -> str:
@@ -52,6 +54,13 @@ class Settings:
         max_iter: iteration cap per point.
         fixed_iterations: if set, exactly this many iterations per point (Table 3.2 mode).
         max_step: largest joint displacement of one iteration [rad]; bigger steps are scaled.
+        redundant_step: the iterations of a point that carry the secondary term ``h`` (h_J,
+            eq 4.9's h_S and the clearance term; eqs 3.8, 4.10, 2.25): ``"first"`` — the first
+            iteration only, the others are task-only corrections to the tolerance, so the
+            self-motion of a point is one rate step whatever the number of corrections [the
+            default; docs/conventions.md]; ``"every"`` — every iteration, line 9 of Algorithm
+            3.1 read literally (Table 3.2's fixed-count mode uses it). The θ_Ts latch is
+            updated where h_S is computed, so with ``"first"`` once per path point.
         fail_pos: residual position error that makes a point unreachable [m].
         fail_tilt: residual tilt that makes a point unreachable [rad].
         damping: damped pseudo-inverse settings near singularities.
@@ -72,6 +81,7 @@ class Settings:
     max_iter: int = 50
     fixed_iterations: int | None = None
     max_step: float = 0.5
+    redundant_step: str = "first"
     fail_pos: float = 1e-3
     fail_tilt: float = 1e-2
     damping: Damping = field(default_factory=Damping)
@@ -93,6 +103,11 @@ class Settings:
                 raise InputError(f"setting {name} must be a positive number, got {v!r}")
         if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
             raise InputError(f"setting max_iter must be an integer >= 1, got {self.max_iter!r}")
+        if self.redundant_step not in REDUNDANT_STEPS:
+            raise InputError(
+                f"unknown redundant_step {self.redundant_step!r}; "
+                f"known: {', '.join(REDUNDANT_STEPS)}"
+            )
         if self.fixed_iterations is not None and not (
             isinstance(self.fixed_iterations, int) and self.fixed_iterations >= 1
         ):
