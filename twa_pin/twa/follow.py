@@ -20,7 +20,8 @@ and ``tol_tilt`` [rad] — at least one step is taken so the redundant term acts
 others are task-only corrections (``redundant_step="first"``, the default): the self-motion of
 a point is then one rate step, not one per correction — with ``"every"`` (line 9 read
 literally, Table 3.2) a point that needs many corrections moves the spin that many times, which
-is where the 500–700 deg/s joint-6 jumps of the saddle weld came from (docs/conventions.md). The start posture ``q0`` is a seed: the first point is
+is where the 500–700 deg/s joint-6 jumps of the saddle weld came from (docs/conventions.md).
+The start posture ``q0`` is a seed: the first point is
 always solved to tolerance (up to ``FIRST_POINT_MAX_ITER`` iterations). A point still off by
 more than ``fail_pos`` / ``fail_tilt`` after ``max_iter`` is unreachable:
 :class:`twa_pin.errors.UnreachablePoint` is raised with the result up to that point.
