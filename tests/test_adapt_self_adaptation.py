@@ -8,6 +8,7 @@ import pytest
 from twa_pin.adapt.lsm import LSMSettings
 from twa_pin.adapt.self_adaptation import self_adapt
 from twa_pin.scenarios import scenario_task
+from twa_pin.twa.settings import redundant_step_default
 
 FAST = LSMSettings(max_evals=20)
 
@@ -31,7 +32,13 @@ def test_saddle_weld_weights_reach_the_indices_on_the_calibrated_tcp():
     IWS picks joints 6 and 4, and JTPEA finds better weights (lower max ω_ps), which is only
     possible because the spin now moves the wrist. The thesis's own Test IV weights shrink joint
     6's span, as it says, but on this short task (every 20th point, one turn) they lower min
-    ω_mom instead of raising it by 247 % (docs/reproduce_ch5.md has the full-path verdicts)."""
+    ω_mom instead of raising it by 247 % (docs/reproduce_ch5.md has the full-path verdicts).
+    Under the pages' rule (h at every iteration), as docs/reproduce_ch5.md."""
+    with redundant_step_default("every"):
+        _saddle_weld_test_iv()
+
+
+def _saddle_weld_test_iv():
     task, sc = scenario_task("m710_saddle_weld", stride=20, turns=1)
     sa = self_adapt(task, lsm=LSMSettings(max_evals=8), progress=False)
     assert sa.iws.case == "parallel" and set(sa.joints) == {4, 6}

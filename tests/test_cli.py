@@ -317,6 +317,22 @@ def test_subprocess_bad_input_prints_one_line_no_traceback(tmp_path):
 # --------------------------------------------------------------------------- demo
 
 
+def test_redundant_step_option_reaches_the_run(fast_path_csv, tmp_path, capsys):
+    f, q0 = fast_path_csv
+    base = ["solve", "--robot", "fanuc_m16ib", "--path", f, "--q0", q_arg(q0), "--no-plots"]
+    joints = {}
+    for rule in ("first", "every"):
+        out = tmp_path / rule
+        code, _, _ = run([*base, "--out", out, "--w", "0.3", "--redundant-step", rule], capsys)
+        assert code == 0
+        joints[rule] = np.loadtxt(out / "joints.csv", delimiter=",", skiprows=1)
+    # each correction moves the spin again under "every": a different trajectory
+    assert np.abs(joints["every"] - joints["first"]).max() > 1e-6
+    with pytest.raises(SystemExit) as info:  # argparse's own one-line usage error
+        run([*base, "--out", tmp_path / "x", "--redundant-step", "often"], capsys)
+    assert info.value.code == 2
+
+
 def test_demo_writes_the_side_by_side_and_the_replay(tmp_path, capsys):
     out = tmp_path / "demo"
     assert cli.main(["demo", "--out", str(out)]) == 0
@@ -327,6 +343,9 @@ def test_demo_writes_the_side_by_side_and_the_replay(tmp_path, capsys):
         assert (out / sub / "metrics.json").is_file()  # plots are stubbed out in this file
     assert (out / "twa" / "replay.html").stat().st_size > 100_000
     assert (out / "twa_adapted" / "weights.json").is_file()
+    for sub in ("twa", "twa_adapted"):  # no joint jump (h once per point; with h at every
+        m = json.loads((out / sub / "metrics.json").read_text())  # iteration: 129, 416 deg/s)
+        assert np.degrees(m["max_joint_speed"]) < 60.0, (sub, m["max_joint_speed"])
     assert cli.main(["demo", "--out", str(out)]) == 0  # reruns into its own folder
 
 

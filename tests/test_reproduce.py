@@ -12,6 +12,16 @@ import pytest
 
 from twa_pin.reproduce.ch3_4 import run_scenario, table_3_2, table_4_1
 from twa_pin.scenarios import get_scenario
+from twa_pin.twa.settings import redundant_step_default
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _literal_line_9():
+    """The pages' rule (h at every iteration, :func:`twa_pin.twa.settings.literal_line_9`):
+    these tests check the reproduction's numbers, made under it."""
+    with redundant_step_default("every"):
+        yield
+
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 

@@ -11,6 +11,16 @@ from pathlib import Path
 import pytest
 
 from twa_pin.reproduce.ch5_6 import iws_table, parameters_table
+from twa_pin.twa.settings import redundant_step_default
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _literal_line_9():
+    """The pages' rule (h at every iteration, :func:`twa_pin.twa.settings.literal_line_9`):
+    these tests check the reproduction's numbers, made under it."""
+    with redundant_step_default("every"):
+        yield
+
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 

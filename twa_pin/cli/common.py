@@ -209,6 +209,8 @@ def solve_inputs(args):
         overrides["max_iter"] = args.max_iter
     if args.tol is not None:
         overrides["tol_pos"] = overrides["tol_tilt"] = args.tol
+    if getattr(args, "redundant_step", None) is not None:
+        overrides["redundant_step"] = args.redundant_step
     q0 = None
     if args.q0 is not None:
         q0 = parse_floats(args.q0, "--q0", robot.n)
@@ -422,6 +424,12 @@ def add_solve_options(p: argparse.ArgumentParser, extra_methods: tuple[str, ...]
     p.add_argument("--q0", help="start posture (n numbers, rad)")
     p.add_argument("--max-iter", type=int, help="iterations per point [50]")
     p.add_argument("--tol", type=float, help="position [m] / tilt [rad] tolerance [1e-7]")
+    p.add_argument(
+        "--redundant-step",
+        choices=("first", "every"),
+        help="iterations of a point that carry the secondary term: the first (one rate step "
+        "per point) or every one (Algorithm 3.1's line 9 literally) [first]",
+    )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
 

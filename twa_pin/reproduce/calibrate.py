@@ -39,6 +39,7 @@ from ..files import atomic_write_text
 from ..scenarios import SADDLE_FIT, Scenario, get_scenario
 from ..twa.follow import follow_path
 from ..twa.result import Result
+from ..twa.settings import literal_line_9
 
 __all__ = [
     "BUDGET_RUNS",
@@ -246,6 +247,7 @@ class Fit:
     seconds: float
 
 
+@literal_line_9
 def calibrate(progress: Callable[[str], None] | None = None) -> Fit:
     """Fit :class:`SaddleParams` to Test I's printed numbers (module docstring).
 
@@ -332,6 +334,7 @@ def stored_params() -> SaddleParams:
     return SaddleParams(**SADDLE_FIT)
 
 
+@literal_line_9
 def reproduce_calibrate(out_dir: str | Path = "docs", progress=None) -> Path:
     """Run :func:`calibrate` and write ``reproduce_calibrate.md`` (progress lines on stdout
     unless ``progress`` is given); prints the fitted values to store in ``SADDLE_FIT``."""

@@ -29,6 +29,7 @@ from ..model.robot import Robot
 from ..scenarios import Scenario, get_scenario
 from ..twa.follow import follow_path
 from ..twa.result import Result
+from ..twa.settings import literal_line_9
 from ..viz.plots import plot_indices, plot_joints, save_figure
 
 __all__ = [
@@ -522,6 +523,7 @@ posture θ₀, eq 3.17; M-16iB: eq 3.28; M-710: 0.01, eq 3.32).
 """
 
 
+@literal_line_9
 def reproduce_ch3(out_dir: str | Path = "docs", progress: Callable[[str], None] | None = None):
     """Write ``reproduce_ch3.md`` and its ``img/ch3_*.png`` into ``out_dir``.
 
@@ -795,6 +797,7 @@ and the TCP, SPEC §2). Errors are the maxima along the path. Instants: time of 
 """
 
 
+@literal_line_9
 def reproduce_ch4(out_dir: str | Path = "docs", progress: Callable[[str], None] | None = None):
     """Write ``reproduce_ch4.md`` and its ``img/ch4_*.png`` into ``out_dir``.
 

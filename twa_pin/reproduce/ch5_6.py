@@ -36,6 +36,7 @@ from ..files import atomic_write_text
 from ..model.robot import load_robot
 from ..scenarios import get_scenario, scenario_task
 from ..twa.result import Result
+from ..twa.settings import literal_line_9
 from ..viz.plots import plot_indices, plot_joint_velocities, plot_joints, plot_sub_displacements
 
 __all__ = [
@@ -501,6 +502,7 @@ def _example3(img: Path) -> tuple[str, dict]:
     )  # fmt: skip
 
 
+@literal_line_9
 def reproduce_ch5(out_dir: str | Path = "docs") -> Path:
     """Write ``reproduce_ch5.md`` and ``img/ch5_*.png`` into ``out_dir``; returns the page."""
     out = Path(out_dir)
@@ -651,6 +653,7 @@ def table_6_1_runs():
     return task, sc, params, (run_a, run_b, run_c0, run_cn), t_c
 
 
+@literal_line_9
 def reproduce_ch6(out_dir: str | Path = "docs") -> Path:
     """Write ``reproduce_ch6.md`` and ``img/ch6_*.png`` into ``out_dir``; returns the page."""
     from .fit_ch3_5_6 import CH6_THESIS, ch6_numbers, ch6_residuals

@@ -33,6 +33,7 @@ from ..adapt.task import AdaptTask, subsample
 from ..errors import TwaPinError, UnreachablePoint
 from ..scenarios import get_scenario
 from ..twa.result import Result
+from ..twa.settings import literal_line_9
 
 __all__ = [
     "CH5_THESIS",
@@ -490,6 +491,7 @@ def fit_ch5(search_spacing: float = 0.01, top: int = 5) -> list[Candidate]:
 # --------------------------------------------------------------------------- command line
 
 
+@literal_line_9
 def main(argv: list[str] | None = None) -> int:
     """``python -m twa_pin.reproduce.fit_ch3_5_6 ch3|ch3m16|ch5|ch6``: run one fit, print it;
     returns the exit status (2 for a bad argument)."""

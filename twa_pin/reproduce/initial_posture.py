@@ -13,6 +13,7 @@ from ..planning.start_posture import (
     pick_best,
 )
 from ..scenarios import get_scenario
+from ..twa.settings import literal_line_9
 
 #: Scenarios of the thesis compared in ``docs/initial_posture.md``.
 REPORT_SCENARIOS = (
@@ -95,6 +96,7 @@ def initial_posture_report(names=REPORT_SCENARIOS) -> str:
     return "\n".join(parts)
 
 
+@literal_line_9
 def write_initial_posture(out_dir: str | Path = "docs") -> Path:
     """Write ``OUT_DIR/initial_posture.md`` (atomic) and return its path."""
     path = Path(out_dir) / "initial_posture.md"

@@ -6,7 +6,10 @@ One dataclass for every run of :func:`twa_pin.twa.follow.follow_path`; copies ar
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, replace
 
 from numpy.typing import ArrayLike
@@ -16,13 +19,49 @@ from .projectors import get_task
 from .secondary import DEFAULT_OMEGA_O, SINGULARITY_TASKS
 from .solvers import Damping, check_method
 
-__all__ = ["KERNELS", "REDUNDANT_STEPS", "Settings", "check_kernel"]
+__all__ = [
+    "KERNELS",
+    "REDUNDANT_STEPS",
+    "Settings",
+    "check_kernel",
+    "literal_line_9",
+    "redundant_step_default",
+]
 
 #: ``auto``: the fused kernel of :mod:`twa_pin.twa.fast` where it applies, else the reference
 #: loop; ``fast``: the fused kernel or an :class:`InputError`; ``reference``: always the loop.
 KERNELS = ("auto", "fast", "reference")
 #: The iterations of a path point that carry the secondary term (:attr:`Settings.redundant_step`).
 REDUNDANT_STEPS = ("first", "every")
+#: The rule a new :class:`Settings` gets when none is given (:func:`redundant_step_default`).
+_REDUNDANT_DEFAULT = ["first"]
+
+
+@contextmanager
+def redundant_step_default(rule: str) -> Iterator[None]:
+    """Within the block, a :class:`Settings` made without ``redundant_step`` gets ``rule``
+    (``"first"`` or ``"every"``); the previous default is restored on exit."""
+    if rule not in REDUNDANT_STEPS:
+        raise InputError(f"unknown redundant_step {rule!r}; known: {', '.join(REDUNDANT_STEPS)}")
+    before = _REDUNDANT_DEFAULT[0]
+    _REDUNDANT_DEFAULT[0] = rule
+    try:
+        yield
+    finally:
+        _REDUNDANT_DEFAULT[0] = before
+
+
+def literal_line_9(fn):
+    """Run ``fn`` with ``redundant_step="every"`` as the default: the thesis's reproduction
+    pages run Algorithm 3.1's line 9 literally (h at every iteration), the rule under which the
+    saddle weld was calibrated (docs/conventions.md)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with redundant_step_default("every"):
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 def check_kernel(kernel: str) -> str:
@@ -81,7 +120,7 @@ class Settings:
     max_iter: int = 50
     fixed_iterations: int | None = None
     max_step: float = 0.5
-    redundant_step: str = "first"
+    redundant_step: str = field(default_factory=lambda: _REDUNDANT_DEFAULT[0])
     fail_pos: float = 1e-3
     fail_tilt: float = 1e-2
     damping: Damping = field(default_factory=Damping)
