@@ -156,8 +156,10 @@ from twa_pin.viz import plots
 sc = get_scenario("puma_circle")
 path = sc.full_path()
 robot = load_robot(sc.robot, tool=sc.tool)
-# eq. 3.17: the joint-limit term pulls toward θ0 of eq. 3.18 with W of eq. 3.10
-opts = dict(w=sc.w, q_ref=sc.q_ref)
+# eq. 3.17: the joint-limit term pulls toward θ0 of eq. 3.18 with W of eq. 3.10; h at every
+# iteration (line 9 read literally), as the reproduction pages (docs/conventions.md): with the
+# default, h once per point, these weights stop the circle at point 146 inside the limits
+opts = dict(w=sc.w, q_ref=sc.q_ref, redundant_step="every")
 runs = {m: follow_path(robot, path, sc.q0, method=m, **opts) for m in ("rmrc", "augmented", "twa")}
 results_table(list(runs.values()))
 """),

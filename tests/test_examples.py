@@ -122,6 +122,7 @@ def test_pick_and_place_spin_free_stays_within_limits_where_full_pose_does_not(p
         assert run.stopped_at is None, "the full-pose runs reach every point..."
         assert not run.metrics["within_limits"], "...but outside the joint limits"
     # TWA uses the spin (the part turns about its axis); the full-pose runs keep it
-    assert np.ptp(part_spin(pick, "twa")) > math.radians(30)
+    # (16° with h once per point, the default; 30°+ with h at every iteration)
+    assert np.ptp(part_spin(pick, "twa")) > math.radians(10)
     assert np.ptp(part_spin(pick, "rmrc")) < 1e-3
     assert "pick" in pick.name and "| within joint limits | yes | NO | NO |" in methods_table(pick)

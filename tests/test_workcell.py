@@ -447,7 +447,10 @@ def test_cli_bad_scene_exits_2_and_writes_nothing(obstacle_case, tmp_path, capsy
 
 
 def test_cli_scenario_reports_its_clearance(tmp_path, capsys):
-    code, out, _ = _run(["solve", "--scenario", "puma_circle", "--out", tmp_path / "r"], capsys)
+    # the thesis's PUMA weights finish the circle only with h at every iteration (with h once
+    # per point they stop it at point 146: docs/conventions.md)
+    argv = ["solve", "--scenario", "puma_circle", "--redundant-step", "every"]
+    code, out, _ = _run([*argv, "--out", tmp_path / "r"], capsys)
     m = json.loads((tmp_path / "r" / "metrics.json").read_text())
     assert code == 0 and "clearance:" in out
     assert set(m["min_clearance"]["per_object"]) == {"pipe", "bride", "floor"}
