@@ -75,6 +75,7 @@ from .iteration import should_stop, step_scale
 from .point import (
     FollowState,
     PointRecord,
+    carries_secondary,
     record_columns,
     reference_step,
     solve_point_reference,
@@ -446,9 +447,11 @@ VWARM, VCOUNT = 67, 103  # right singular vectors of the last SVD (warm start), 
 CUR_I, STOP_AT = 104, 105  # the point being solved; the end of the stretch (exclusive)
 # the last Jacobian whose singular values were computed, and those values (Weyl's bound below)
 SIG0, J0, KEEP = 106, 112, 148
-P2_SIZE = 149
+EVERY = 149  # 1: h at every iteration (redundant_step "every"), 0: at the first only
+P2_SIZE = 150
 #: The warm start is reset to the identity every this many SVDs (rounding drift of V).
 V_RESET = 256
+_NO_W = [0.0] * 6  # h_J's weights of a task-only correction (carries_secondary)
 _STOP_FAIL = 3  # the point stops the run (UnreachablePoint, a non-finite posture)
 
 _COLS = record_columns(6, 6)
@@ -620,6 +623,10 @@ def _point_core():
                 p[PD + c] = pd[i, c]
                 p[ED + c] = ed[i, c]
             it = p[IT]
+            secondary = it == 0.0 or p[EVERY] > 0.0  # carries_secondary
+            if not secondary:
+                for c in range(6):
+                    p[W + c] = 0.0
             if it == 0.0:
                 p[LATCH0] = p[LATCH_ON]
                 for c in range(6):
@@ -670,7 +677,7 @@ def _point_core():
             flags = 0
             use_k = False
             for c in range(6):
-                if kp[i, c] != 0.0:
+                if kp[i, c] != 0.0 and secondary:
                     use_k = True
             if use_k and p[SIG_VALID] == 0.0 and p[LATCH_ON] == 0.0 and _CANNOT_FIRE(j, p):
                 use_k = False  # ω_ps < ω_o for certain: the latch stays off, h_S = 0
@@ -1100,6 +1107,7 @@ class FastKernel:
         prm[IT] = prm[SING_ANY] = prm[SIG_VALID] = prm[LATCH_ON] = 0.0
         fixed = s.fixed_iterations
         prm[OMEGA_O] = s.omega_o
+        prm[EVERY] = 1.0 if s.redundant_step == "every" else 0.0
         prm[CAP] = fixed if fixed is not None else s.max_iter
         prm[CAN_CONV_P] = 1.0 if fixed is None else 0.0
         prm[FAIL_POS], prm[FAIL_TILT] = s.fail_pos, s.fail_tilt
@@ -1227,9 +1235,10 @@ class FastKernel:
                 ep, eo = err[9], err[10]
                 if it >= cap or (fixed is None and it >= 1 and ep <= tol_pos and eo <= tol_tilt):
                     break
-                hs = self._singularity_term(q, k) if use_k else None
-                st = _step_py(jac, err, q.tolist(), mid, wl, None if hs is None else hs.tolist(),
-                              eps, max_step)  # fmt: skip
+                secondary = carries_secondary(state.settings, it)
+                hs = self._singularity_term(q, k) if use_k and secondary else None
+                st = _step_py(jac, err, q.tolist(), mid, wl if secondary else _NO_W,
+                              None if hs is None else hs.tolist(), eps, max_step)  # fmt: skip
             if st is None:  # the reference iteration (damped step, antiparallel axis)
                 q, parts, damped = self._reference_iteration(i, q, w, k, it, cap, fixed)
                 if parts is None:
@@ -1266,7 +1275,10 @@ class FastKernel:
         while True:
             jac, hom = self.kinematics(q)
             flags = self._flags(it, cap, fixed)
-            if use_k and not flags & MUST_STOP:
+            secondary = carries_secondary(state.settings, it)
+            if it == 1 and not secondary:  # task-only corrections from here on
+                prm[W : W + 6] = 0.0
+            if use_k and secondary and not flags & MUST_STOP:
                 # the reference updates the latch only when it takes a step: ask the core for
                 # the stop decision first
                 if core(jac, hom, prm, q, out, flags | ERROR_ONLY) == _STOP:
@@ -1308,7 +1320,9 @@ class FastKernel:
         if should_stop(it, cap, fixed, ep, eo, s.tol_pos, s.tol_tilt):
             return q, None, False
         e = pose.rotation[:, 2].copy()
-        dq, parts, damped = reference_step(state, jac, t, e, q, w, k, self.sigma)
+        dq, parts, damped = reference_step(
+            state, jac, t, e, q, w, k, self.sigma, carries_secondary(s, it)
+        )
         return q + dq, parts, damped
 
     # ------------------------------------------------------------------ rmrc, augmented
@@ -1335,8 +1349,10 @@ class FastKernel:
             if should_stop(it, cap, fixed, ep, eo, s.tol_pos, s.tol_tilt):
                 break
             e = hom[:3, 2].copy()
-            if virtual:
+            if virtual and carries_secondary(s, it):
                 dq, parts, damped = self._augmented_step(jac, t, e, q, w, k, use_k)
+            elif virtual:  # a task-only correction
+                dq, parts, damped = self._augmented_step(jac, t, e, q, 0.0 * w, k, False)
             else:
                 dq, parts, damped = self._rmrc_step(jac, t)
             q = q + dq
