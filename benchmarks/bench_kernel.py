@@ -10,15 +10,15 @@ settings w = k = 0.01 from a fixed start, divided by its points; the start searc
   ``computeFrameJacobian`` + ``updateFramePlacement`` from Python between calls;
 * **numpy** (``TWA_PIN_NUMBA=0``): the python-float core, LAPACK through numpy/scipy.
 
-Where the time goes: each row is also run with k = 0 (7.0 iterations a point) and w = k = 0
-(no redundant term, 2.0): neither takes singular values per iteration (the latch stays off),
-so the two give the cost of an iteration without them and the fixed cost of a point
+Where the time goes: each row is also run with w = k = 0 at exactly 2 and 4 iterations a
+point: neither takes singular values per iteration (the latch stays off), so the two give the
+cost of an iteration without them and the fixed cost of a point
 (``cost = fixed + per_iteration × iterations``); the remainder of the own-settings run is the
-singular values and latch of its iterations. Why 5.17 iterations: the
-redundant spin of every iteration (about 1e-3 rad) moves the TCP, 0.30 m off joint 6's axis, by
-a second-order ≈ ½ s² · 0.3 m ≈ 1e-7 m = ``tol_pos``, so the error stalls at the tolerance
-until the net redundant step shrinks; the iteration histograms with k = 0 and w = k = 0 are
-printed to show it.
+singular values and latch of its iterations. Iterations: 2.00 a point with the secondary term
+on the first iteration only (``redundant_step="first"``, the default); with it at every
+iteration (``"every"``) the saddle took 5.17 — the redundant spin of every correction (about
+1e-3 rad) moves the TCP, 0.30 m off joint 6's axis, by a second-order ≈ ½ s² · 0.3 m ≈ 1e-7 m
+= ``tol_pos``, so the error stalled at the tolerance until the net redundant step shrank.
 """
 
 from __future__ import annotations
@@ -91,13 +91,16 @@ def kernel_costs(repeat: int = 3, quick: bool = False) -> dict:
         t_own = _with_env(env, measure) / len(path) * 1e6
         t_k0 = _with_env(env, lambda: measure({**opts, "k": 0.0})) / len(path) * 1e6
         t_free = _with_env(env, lambda: measure(bare)) / len(path) * 1e6
-        n1, nk, n0 = (out["iterations"][key] for key in ("own", "k=0", "w=k=0"))
-        # k = 0 and w = k = 0 take no singular values per iteration (the latch is off): they
-        # give the cost of an iteration without them and the fixed cost of a point (one SVD
-        # for its record, the record, the Result); the rest of the own-settings run is the
-        # singular values and latch of its iterations
-        per_it = (t_k0 - t_free) / (nk - n0)
-        fixed = t_free - per_it * n0
+        n1 = out["iterations"]["own"]
+        # w = k = 0 at exactly 2 and 4 iterations a point (no singular values per iteration,
+        # the latch off): the cost of an iteration without them and the fixed cost of a point
+        # (one SVD for its record, the record, the Result); the rest of the own-settings run
+        # is the singular values and latch of its iterations. (With h once per point every
+        # run here takes 2.00 iterations a point, so the k = 0 / w = k = 0 runs cannot split it.)
+        t_2 = _with_env(env, lambda: measure({**bare, "fixed_iterations": 2})) / len(path) * 1e6
+        t_4 = _with_env(env, lambda: measure({**bare, "fixed_iterations": 4})) / len(path) * 1e6
+        per_it = (t_4 - t_2) / 2.0
+        fixed = t_2 - 2.0 * per_it
         rows[name] = {
             "us_per_point": t_own,
             "vs_floor": t_own / out["floor_us"],
@@ -142,8 +145,9 @@ def markdown(out: dict) -> list[str]:
         "µs per point, best of repeats, the floor in the same process "
         f"({out['floor_us']:.2f} µs). Iterations per point: {it['own']:.2f} (own), "
         f"{it['k=0']:.2f} (k = 0), {it['w=k=0']:.2f} (w = k = 0). *µs/iter*: an iteration "
-        "without singular values (from the k = 0 and w = k = 0 runs); *fixed*: per point (the "
-        "record's SVD, the record, the Result); *SVD + latch*: the rest of the own run. "
+        "without singular values (w = k = 0 at 2 and 4 fixed iterations a point); *fixed*: "
+        "per point (the record's SVD, the record, the Result); *SVD + latch*: the rest of "
+        "the own run. "
         "*compiled chain*: the stretch core evaluates the arm's kinematics itself (from the "
         "Pinocchio model's numbers, pinned to Pinocchio by tests); *Pinocchio pass*: "
         "`TWA_PIN_CHAIN=0`, Pinocchio called from Python at every iteration.",
