@@ -598,8 +598,11 @@ def plan_global(
     singularity_index: str = "ps",
     chunk: int = 16,
     clearance=None,
+    refine: bool = True,
+    refine_options: dict | None = None,
 ) -> GlobalPlan:
-    """Globally optimal joint trajectory over the sampled spin ψ (module docstring).
+    """Globally optimal joint trajectory over the sampled spin ψ (module docstring), then
+    refined by a continuous step on ψ (#15, :mod:`twa_pin.planning.refine`).
 
     Args:
         robot: the robot with its tool (``robot.tool``).
@@ -616,6 +619,12 @@ def plan_global(
         clearance: optional :class:`twa_pin.twa.clearance.ClearanceTask` (#16): rungs in
             collision (distance ≤ 0) are pruned and rungs closer than its margin pay
             ``weight · ½ (margin − d)²`` in the node cost (:func:`clearance_penalties`).
+        refine: refine the grid plan's ψ continuously, its branch sequence fixed
+            (:func:`twa_pin.planning.refine.refine_plan`: banded Gauss–Newton on joint
+            speed² plus a joint-limit term, within the limits and the speed bounds). ``False``:
+            the grid plan itself. Skipped with ``clearance`` (the refinement does not see the
+            workcell): ``stats.extra["refine"]`` says so.
+        refine_options: keyword arguments of :func:`twa_pin.planning.refine.refine_spin`.
 
     Returns:
         :class:`GlobalPlan`.
@@ -673,7 +682,14 @@ def plan_global(
         extra=extra,
     )
     result.params["stats"] = stats.__dict__.copy()
-    return GlobalPlan(result, stats, psi)
+    plan = GlobalPlan(result, stats, psi)
+    if refine and clearance is not None:
+        stats.extra["refine"] = {"reason": "not refined: a clearance task (workcell unseen)"}
+    elif refine:
+        from .refine import refine_plan
+
+        plan = refine_plan(robot, path, plan, step_bounds=bounds, **(refine_options or {}))
+    return plan
 
 
 def clearance_penalties(robot: Robot, ladder: Ladder, clearance) -> dict:
