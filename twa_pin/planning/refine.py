@@ -24,11 +24,15 @@ share of the time, half of each adjacent ``Δt``)::
     E(ψ) = ½ Σ_i Σ_j c_j (q_{i+1,j} − q_{i,j})² / Δt_i                  joint speed²
          + Σ_i τ_i · ½ Σ_j w_j (q_{i,j} − θ̄_j)²                        eq. (3.31) potential
          + μ Σ_i τ_i Σ_j φ(d_{i,j} / r_j)                                limit barrier
+         + ν Σ_i τ_i ½ (ω_ps(q_i) − ω_o)₊²                               singularity
 
 with ``c`` the joint-speed weights, ``w`` [1/s²] the weights of the thesis's joint-limit term
 (``h_J = diag(w)(θ̄ − θ)`` is minus the gradient of the second line, eq. 3.31), θ̄ the
 mid-range, ``d`` the distance to the nearer limit, ``r`` the joint's range and
-``φ(x) = (m − x)²/x`` for ``x < m`` (else 0): zero and flat at ``x = m``, infinite at a limit.
+``φ(x) = (m − x)²/x`` for ``x < m`` (else 0): zero and flat at ``x = m``, infinite at a limit,
+and ω_ps the singularity parameter of eq. (4.6) with the thesis's threshold ω_o = 5 (§4.3.1):
+without it the squared-speed optimum on the saddle slides toward the wrist singularity
+(ω_ps up to 28, twice TWA's peak).
 
 **Step.** Gauss–Newton on ψ with the chain rule ``∂E/∂ψ_i = g_iᵀ ∂E/∂q_i``. The speed term
 couples only neighbours, so its Gauss–Newton Hessian is **tridiagonal**::
@@ -36,7 +40,8 @@ couples only neighbours, so its Gauss–Newton Hessian is **tridiagonal**::
     H_ii     = Σ_j g_ij² [ c_j (1/Δt_{i−1} + 1/Δt_i) + τ_i (w_j + μ φ''_ij / r_j²) ]
     H_i,i+1  = −Σ_j c_j g_ij g_{i+1,j} / Δt_i
 
-and ``(H + λ I) δ = −∇E`` is solved in O(N) (:func:`scipy.linalg.solveh_banded`). A
+plus, for the singularity term, ``ν τ_i (dω_ps/dψ_i)²`` on the diagonal (``dω_ps/dψ`` by a
+central difference along ``g``), and ``(H + λ I) δ = −∇E`` is solved in O(N) (:func:`scipy.linalg.solveh_banded`). A
 gradient step moves each ψ_i by its local gradient only; the banded solve moves a whole
 stretch of the path together (the long-wavelength mode that unwinds joint 6 over many turns),
 which gradient steps would take thousands of iterations to find.
