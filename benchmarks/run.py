@@ -451,6 +451,11 @@ def main(argv=None) -> int:
     import bench_clearance
 
     out["clearance_us"] = bench_clearance.main(["--repeat", str(repeat)])
+    # ---- the global plan's continuous refinement (benchmarks/bench_refine.py, issue 15 t5)
+    print("\n== global plan refined: milling (a) and saddle (b) (issue 15, target 5) ==")
+    import bench_refine
+
+    out["refine"] = bench_refine.main(["--quick"] if args.quick else [])
     print("\n== targets (ratios measured in this run) ==")
     lines = target_lines(ratios, best_twa_key) + user_target_lines(
         out["user"], out.get("numba_startup_s")

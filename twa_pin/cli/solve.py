@@ -36,6 +36,11 @@ def register(sub) -> None:
     add_cell_options(p)
     add_progress_options(p)
     p.add_argument("--no-plots", action="store_true", help="write no PNG figures")
+    p.add_argument(
+        "--no-refine",
+        action="store_true",
+        help="with --method global: the planner's ψ-grid plan, without its continuous refinement",
+    )
     p.add_argument("--html", action="store_true", help="also write replay.html")
     p.add_argument(
         "--speed-limit",
@@ -52,7 +57,8 @@ def register(sub) -> None:
 def _follow(robot, path, q0, overrides, run, args, task):
     """The trajectory from ``q0``.
 
-    ``--method global``: the global planner's plan itself (#16). With the clearance task on
+    ``--method global``: the global planner's plan itself (#16), its ψ refined continuously
+    (#15, :mod:`twa_pin.planning.refine`) unless ``--no-refine``. With the clearance task on
     (its weight positive): a new run that carries it. Otherwise the start search's own run
     when it made one (``run``, finished, not rerun), else a new
     :class:`~twa_pin.twa.follow.FollowRun` with a progress bar.
@@ -63,7 +69,8 @@ def _follow(robot, path, q0, overrides, run, args, task):
     if args.method == "global":
         from ..planning.planner import plan_global
 
-        return plan_global(robot, path, clearance=task).result
+        refine = not getattr(args, "no_refine", False)
+        return plan_global(robot, path, clearance=task, refine=refine).result
     from ..twa.follow import FollowRun
 
     clearance = task if task is not None and task.weight > 0 else None
