@@ -3,7 +3,9 @@ banded solve against a dense one, and the quality criteria on small milling and 
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -185,3 +187,23 @@ def test_bad_inputs(milling):
         refine_spin(robot, path, plan.result.q, plan.psi, keep_fraction=2.0)
     with pytest.raises(InputError, match="singularity_weight"):
         refine_spin(robot, path, plan.result.q, plan.psi, singularity_weight=-1.0)
+
+
+def test_solve_global_refines_unless_told_not_to(tmp_path):
+    import twa_pin
+    from twa_pin import cli
+    from twa_pin.twa.output import read_joints_csv
+
+    weld = Path(__file__).resolve().parents[1] / "docs" / "examples" / "weld.csv"
+    tool = "0 0 0.15 0 0 0"
+    base = ["solve", "--robot", "fanuc_m16ib", "--tool", tool, "--path", str(weld),
+            "--method", "global", "--no-plots"]  # fmt: skip
+    assert cli.main([*base, "--out", str(tmp_path / "refined")]) == 0
+    assert cli.main([*base, "--out", str(tmp_path / "grid"), "--no-refine"]) == 0
+    _, refined = read_joints_csv(tmp_path / "refined" / "joints.csv")
+    _, grid = read_joints_csv(tmp_path / "grid" / "joints.csv")
+    robot = twa_pin.load_robot("fanuc_m16ib", tool=tool)
+    path = twa_pin.load_path(str(weld))
+    assert spin_objective(robot, path, refined) < 0.9 * spin_objective(robot, path, grid)
+    for run in ("refined", "grid"):
+        assert json.loads((tmp_path / run / "metrics.json").read_text())["within_limits"]
