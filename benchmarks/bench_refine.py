@@ -38,8 +38,7 @@ import time
 import numpy as np
 
 from twa_pin.errors import UnreachablePoint
-from twa_pin.planning.planner import plan_global
-from twa_pin.planning.refine import refine_plan
+from twa_pin.planning.planner import plan_global, refine_plan
 from twa_pin.scenarios import get_scenario
 from twa_pin.twa.follow import follow_path
 from twa_pin.twa.posture import initial_posture

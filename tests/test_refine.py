@@ -13,9 +13,8 @@ import pytest
 from twa_pin.errors import InputError, UnreachablePoint
 from twa_pin.model.ik import analytic_ik_batch
 from twa_pin.planning import refine as refine_mod
-from twa_pin.planning.planner import plan_global, step_bounds
+from twa_pin.planning.planner import plan_global, refine_plan, step_bounds
 from twa_pin.planning.refine import (
-    refine_plan,
     refine_spin,
     spin_derivative,
     spin_objective,

@@ -28,6 +28,7 @@ it finds the branches its seeds lead to, not necessarily all.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -64,6 +65,7 @@ __all__ = [
     "ladder_search_reference",
     "plan_global",
     "psi_samples",
+    "refine_plan",
     "target_frames",
 ]
 
@@ -620,7 +622,7 @@ def plan_global(
             collision (distance ≤ 0) are pruned and rungs closer than its margin pay
             ``weight · ½ (margin − d)²`` in the node cost (:func:`clearance_penalties`).
         refine: refine the grid plan's ψ continuously, its branch sequence fixed
-            (:func:`twa_pin.planning.refine.refine_plan`: banded Gauss–Newton on joint
+            (:func:`refine_plan`: banded Gauss–Newton on joint
             speed² plus a joint-limit term, within the limits and the speed bounds). ``False``:
             the grid plan itself. Skipped with ``clearance`` (the refinement does not see the
             workcell): ``stats.extra["refine"]`` says so.
@@ -686,10 +688,57 @@ def plan_global(
     if refine and clearance is not None:
         stats.extra["refine"] = {"reason": "not refined: a clearance task (workcell unseen)"}
     elif refine:
-        from .refine import refine_plan
-
         plan = refine_plan(robot, path, plan, step_bounds=bounds, **(refine_options or {}))
     return plan
+
+
+def refine_plan(
+    robot: Robot, path: ToolPath, plan: GlobalPlan, *, step_bounds=None, **options
+) -> GlobalPlan:
+    """:func:`twa_pin.planning.refine.refine_spin` applied to a :class:`GlobalPlan` (#15).
+
+    Args:
+        robot, path: those of the plan.
+        plan: the unrefined :class:`GlobalPlan` (``plan_global(..., refine=False)``).
+        step_bounds: joint-step bounds ``(N−1, n)`` [rad]; ``None``: from the plan's recorded
+            ``v_max`` (none if it recorded none).
+        **options: keyword arguments of :func:`twa_pin.planning.refine.refine_spin`.
+
+    Returns:
+        A new ``GlobalPlan``: the refined trajectory (same ``method``), its ψ, and the
+        plan's stats with ``extra["refine"]`` (iterations, objective before/after [rad²/s],
+        why it stopped, time [s]) and ``total_time`` including the refinement.
+    """
+    from .refine import refine_spin
+
+    if step_bounds is None:
+        v_max = plan.result.params.get("v_max")
+        if v_max is not None and len(path) > 1:
+            step_bounds = np.diff(path.t)[:, None] * np.asarray(v_max, dtype=float)[None, :]
+    ref = refine_spin(robot, path, plan.result.q, plan.psi, step_bounds=step_bounds, **options)
+    st = ref.stats
+    info = {
+        "iterations": st.iterations,
+        "objective_start": st.objective_start,
+        "objective_end": st.objective_end,
+        "held_points": st.held_points,
+        "reason": st.reason,
+        "time": st.time,
+    }
+    params = {k: v for k, v in plan.result.params.items() if k != "stats"}
+    params["refine"] = info
+    if st.iterations == 0:  # nothing moved: the plan's trajectory, its record extended
+        result = dataclasses.replace(plan.result, params=params)
+    else:
+        result = trajectory_result(
+            robot, path, ref.q, ref.psi, method=plan.result.method, params=params
+        )
+    stats = dataclasses.replace(plan.stats)
+    stats.extra = {**plan.stats.extra, "refine": info}
+    stats.total_time = plan.stats.total_time + st.time
+    result.wall_time = stats.total_time
+    result.params["stats"] = stats.__dict__.copy()
+    return GlobalPlan(result, stats, ref.psi)
 
 
 def clearance_penalties(robot: Robot, ladder: Ladder, clearance) -> dict:

@@ -41,10 +41,11 @@ couples only neighbours, so its Gauss–Newton Hessian is **tridiagonal**::
     H_i,i+1  = −Σ_j c_j g_ij g_{i+1,j} / Δt_i
 
 plus, for the singularity term, ``ν τ_i (dω_ps/dψ_i)²`` on the diagonal (``dω_ps/dψ`` by a
-central difference along ``g``), and ``(H + λ I) δ = −∇E`` is solved in O(N) (:func:`scipy.linalg.solveh_banded`). A
-gradient step moves each ψ_i by its local gradient only; the banded solve moves a whole
-stretch of the path together (the long-wavelength mode that unwinds joint 6 over many turns),
-which gradient steps would take thousands of iterations to find.
+central difference along ``g``), and ``(H + λ I) δ = −∇E`` is solved in O(N)
+(:func:`scipy.linalg.solveh_banded`). A gradient step moves each ψ_i by its local gradient
+only; the banded solve moves a whole stretch of the path together (the long-wavelength mode
+that unwinds joint 6 over many turns), which gradient steps would take thousands of
+iterations to find.
 
 **Line search.** ``ψ + α δ`` with α halved until ``E`` decreases (Levenberg λ raised after a
 failure, lowered after a success). Every trial posture is recomputed by IK on the point's
@@ -71,7 +72,6 @@ refined (:class:`RefineStats` ``reason`` says so).
 
 from __future__ import annotations
 
-import copy
 import math
 import time
 from typing import NamedTuple
@@ -95,7 +95,6 @@ from ..twa.secondary import DEFAULT_OMEGA_O
 __all__ = [
     "RefineStats",
     "RefinedSpin",
-    "refine_plan",
     "refine_spin",
     "spin_derivative",
     "spin_objective",
@@ -605,51 +604,3 @@ def _banded_step(diag, off, grad, lam, movable):
     delta = -solveh_banded(ab, grad, lower=False, check_finite=False)
     delta[fixed] = 0.0
     return delta
-
-
-def refine_plan(robot: Robot, path: ToolPath, plan, *, step_bounds=None, **options):
-    """:func:`refine_spin` applied to a :class:`~twa_pin.planning.planner.GlobalPlan`.
-
-    Args:
-        robot, path: those of the plan.
-        plan: the unrefined plan (``plan_global(..., refine=False)``).
-        step_bounds: joint-step bounds ``(N−1, n)`` [rad]; ``None``: from the plan's recorded
-            ``v_max`` (none if it recorded none).
-        **options: keyword arguments of :func:`refine_spin`.
-
-    Returns:
-        A new ``GlobalPlan``: the refined trajectory (same ``method``), its ψ, and the
-        plan's stats with ``extra["refine"]`` (iterations, objective before/after [rad²/s],
-        why it stopped, time [s]) and ``total_time`` including the refinement.
-    """
-    from .planner import GlobalPlan, trajectory_result
-
-    if step_bounds is None:
-        v_max = plan.result.params.get("v_max")
-        if v_max is not None and len(path) > 1:
-            step_bounds = np.diff(path.t)[:, None] * np.asarray(v_max, dtype=float)[None, :]
-    ref = refine_spin(robot, path, plan.result.q, plan.psi, step_bounds=step_bounds, **options)
-    st = ref.stats
-    info = {
-        "iterations": st.iterations,
-        "objective_start": st.objective_start,
-        "objective_end": st.objective_end,
-        "held_points": st.held_points,
-        "reason": st.reason,
-        "time": st.time,
-    }
-    params = {k: v for k, v in plan.result.params.items() if k != "stats"}
-    params["refine"] = info
-    if st.iterations == 0:
-        result = plan.result
-        result.params["refine"] = info
-    else:
-        result = trajectory_result(
-            robot, path, ref.q, ref.psi, method=plan.result.method, params=params
-        )
-    stats = copy.copy(plan.stats)
-    stats.extra = {**plan.stats.extra, "refine": info}
-    stats.total_time = plan.stats.total_time + st.time
-    result.wall_time = stats.total_time
-    result.params["stats"] = stats.__dict__.copy()
-    return GlobalPlan(result, stats, ref.psi)
