@@ -12,7 +12,10 @@ One table, two scenarios, each trajectory scored by the same code (:meth:`Result
   Beside it, **TWA from the refined plan's start**: a "refinement" that reruns TWA from there
   leaves the limits, so it would fail (a).
 * **(b) saddle** — ``m710_saddle_weld`` as the scenario has it (two turns, 1 mm spacing).
-  Criterion: the refined plan's largest joint speed and joint-6 range ≤ 1.1 × TWA's.
+  TWA twice: with the scenario's w and k = 0.01 (its singularity latch makes joint 6 jump,
+  522 deg/s for one step) and with k = 0 (no jump: the stricter baseline). Criterion: the
+  refined plan's largest joint speed and joint-6 range ≤ 1.1 × the better TWA row's, metric by
+  metric.
 
 Columns: largest joint speed [deg/s] (:meth:`Result.metrics`, central differences), joint-6
 range max − min [rad], smallest distance to a joint limit [rad], within limits, largest ω_ps
@@ -44,10 +47,13 @@ from twa_pin.twa.follow import follow_path
 from twa_pin.twa.posture import initial_posture
 
 
-def _twa(robot, path, q0, sc):
+def _twa(robot, path, q0, sc, singularity=True):
+    opts = sc.follow_options()
+    if not singularity:
+        opts.pop("k", None)
     t0 = time.perf_counter()
     try:
-        res = follow_path(robot, path, q0, method="twa", **sc.follow_options())
+        res = follow_path(robot, path, q0, method="twa", **opts)
     except UnreachablePoint as exc:
         res = exc.partial
     return res, time.perf_counter() - t0
@@ -75,13 +81,17 @@ def _case(scenario, params, psi_step, with_twa_from_plan):
     path = sc.full_path()
     q0 = sc.q0 if sc.q0 is not None else initial_posture(robot, path)
     twa, t_twa = _twa(robot, path, q0, sc)
+    twa_rows = [_row(scenario, "TWA", twa, t_twa, "the scenario's w, k")]
+    if sc.k is not None:  # the singularity term's latch costs TWA a joint-6 spike: both rows
+        res, t = _twa(robot, path, q0, sc, singularity=False)
+        twa_rows.append(_row(scenario, "TWA, k = 0", res, t, "the scenario's w, no k"))
     t0 = time.perf_counter()
     plan = plan_global(robot, path, psi_step=psi_step, refine=False)
     t_plan = time.perf_counter() - t0
     ref = refine_plan(robot, path, plan)
     info = ref.stats.extra["refine"]
     rows = [
-        _row(scenario, "TWA", twa, t_twa),
+        *twa_rows,
         _row(scenario, "grid plan", plan.result, t_plan, f"{plan.stats.nodes} rungs"),
         _row(
             scenario,
@@ -142,13 +152,15 @@ def criteria(rows) -> list[str]:
             f"({'would fail' if not rerun['within_limits'] else 'would pass'} (a))"
         )
     sad = "m710_saddle_weld"
-    twa, ref = by[(sad, "TWA")], by[(sad, "refined plan")]
-    rs = ref["max_joint_speed_deg_s"] / twa["max_joint_speed_deg_s"]
-    r6 = ref["joint6_range_rad"] / twa["joint6_range_rad"]
+    twas = [r for r in rows if r["scenario"] == sad and r["planner"].startswith("TWA")]
+    ref = by[(sad, "refined plan")]
+    # against the better TWA row on each metric
+    rs = ref["max_joint_speed_deg_s"] / min(r["max_joint_speed_deg_s"] for r in twas)
+    r6 = ref["joint6_range_rad"] / min(r["joint6_range_rad"] for r in twas)
     ok = rs <= 1.1 and r6 <= 1.1
     out.append(
-        f"(b) saddle: refined/TWA max joint speed {rs:.2f}, joint-6 range {r6:.2f} (each ≤ 1.10): "
-        f"{'met' if ok else 'MISSED'}"
+        f"(b) saddle: refined / best TWA row: max joint speed {rs:.2f}, joint-6 range {r6:.2f} "
+        f"(each ≤ 1.10): {'met' if ok else 'MISSED'}"
     )
     return out
 

@@ -122,11 +122,15 @@ def test_criterion_a_milling_within_limits_where_twa_is_not(milling):
 
 def test_criterion_b_saddle_not_worse_than_twa(saddle):
     robot, path, twa, plan = saddle
+    sc = get_scenario("m710_saddle_weld", spacing=0.01)
+    # TWA without the singularity term has no latch jump on joint 6: the stricter baseline
+    twa_k0 = follow_path(robot, path, sc.q0, method="twa", w=sc.w)
     ref = refine_plan(robot, path, plan)
-    m_twa, m_ref = twa.metrics(), ref.result.metrics()
+    m_ref = ref.result.metrics()
     assert m_ref["within_limits"]
-    assert m_ref["max_joint_speed"] <= 1.1 * m_twa["max_joint_speed"]
-    assert _j6_range(ref.result.q) <= 1.1 * _j6_range(twa.q)
+    for base in (twa, twa_k0):
+        assert m_ref["max_joint_speed"] <= 1.1 * base.metrics()["max_joint_speed"]
+        assert _j6_range(ref.result.q) <= 1.1 * _j6_range(base.q)
     # the grid plan winds joint 6; the refinement unwinds it
     assert _j6_range(plan.result.q) > 2 * _j6_range(ref.result.q)
 
