@@ -301,7 +301,8 @@ def global_start(
     v_max: ArrayLike | None = None,
 ) -> np.ndarray:
     """Start posture of the global plan over the first turn (or the whole open path),
-    subsampled to at most ``global_points`` points; shape ``(n,)`` [rad].
+    subsampled to at most ``global_points`` points; shape ``(n,)`` [rad]. The grid plan's
+    (``refine=False``): the start search only needs a start, and TWA then spins it itself.
 
     Raises:
         UnreachablePoint: the planner finds no trajectory within limits.
@@ -311,7 +312,7 @@ def global_start(
     stop = first_return(path)
     sub = _sub_path(path, len(path) - 1 if stop is None else stop, global_points)
     try:
-        plan = plan_global(robot, sub, psi_step=global_psi_step, v_max=v_max)
+        plan = plan_global(robot, sub, psi_step=global_psi_step, v_max=v_max, refine=False)
     except ValueError as exc:  # planner.py: a ladder whose first layer is empty
         raise UnreachablePoint(
             0, math.inf, f"the global planner finds no IK solution within limits ({exc})"
