@@ -209,8 +209,7 @@ class _Branches:
             d = sols - q[:, None, :]
             rev = robot.revolute
             d[..., rev] = np.remainder(d[..., rev] + math.pi, TWO_PI) - math.pi
-            err = np.nanmax(np.abs(d), axis=2)
-            err[np.isnan(err)] = np.inf
+            err = np.where(np.isnan(d), np.inf, np.abs(d)).max(axis=2)  # NaN branch: inf
             self.labels = np.argmin(err, axis=1)
             if np.any(err[np.arange(len(q)), self.labels] > 1e-6):
                 self.analytic = False  # the plan is not a closed-form rung: follow it numerically
