@@ -210,3 +210,19 @@ def test_solve_global_refines_unless_told_not_to(tmp_path):
     assert spin_objective(robot, path, refined) < 0.9 * spin_objective(robot, path, grid)
     for run in ("refined", "grid"):
         assert json.loads((tmp_path / run / "metrics.json").read_text())["within_limits"]
+
+
+def test_a_branch_switch_is_held():
+    """Without speed limits the grid plan of the small two-turn milling flips the wrist
+    twice; both sides of each flip keep the plan's posture."""
+    sc = get_scenario("m16_sphere_milling", samples_per_edge=15)
+    robot, path = sc.make_robot(), sc.full_path()
+    plan = plan_global(robot, path, psi_step=PSI_STEP, v_max=np.inf, refine=False)
+    q = plan.result.q
+    jumps = np.flatnonzero(np.abs(np.diff(q, axis=0)).max(axis=1) > 0.5)
+    assert len(jumps) >= 1
+    out = refine_spin(robot, path, q, plan.psi)
+    assert out.stats.iterations > 0 and out.stats.objective_end < out.stats.objective_start
+    for k in jumps:
+        np.testing.assert_array_equal(out.q[k : k + 2], q[k : k + 2])
+    assert np.all((out.q >= robot.lower) & (out.q <= robot.upper))

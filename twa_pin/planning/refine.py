@@ -55,7 +55,9 @@ branch (2π copy nearest the linear prediction ``q_i + g_i α δ_i``); a point k
 ``floor = keep_fraction · (the plan's smallest distance to the limits)``. A trial is refused
 as a whole if it raises the largest ratio of a joint step to its speed-limit step bound above
 ``max(1, the current ratio)``, or (``keep_peak_speed``) the largest joint speed above the
-plan's. Every accepted posture is thus within the limits, on its
+plan's. Where the plan switches branch between two points (a joint step above ``branch_tol``,
+possible only with unbounded joint speeds), both points are held: the jump stays the plan's.
+Every accepted posture is thus within the limits, on its
 branch, and the plan's clearance to the limits is kept to ``keep_fraction`` of its value.
 
 **Ends and seams.** Both ends are free (the spin may relax at the start and at the end)
@@ -515,6 +517,14 @@ def refine_spin(
         return done("not refined: the plan touches a joint limit (the barrier is infinite)")
     bounds = None if step_bounds is None else np.asarray(step_bounds, dtype=float)
     branches = _Branches(robot, path, q, psi)
+    # a branch switch (the plan reconfigures between two points, a joint step above
+    # branch_tol): both sides are held, the jump stays the plan's
+    jump = np.max(np.abs(np.diff(q, axis=0)), axis=1) > branch_tol
+    if branches.labels is not None:
+        jump &= branches.labels[1:] != branches.labels[:-1]
+    held = np.zeros(n_pts, dtype=bool)
+    held[:-1] |= jump
+    held[1:] |= jump
     dist0 = float(_distance(q, wt).min())
     floor = keep_fraction * dist0 if dist0 > 0 else dist0
 
@@ -538,7 +548,7 @@ def refine_spin(
         g[bad] = 0.0
         grad, diag, off = problem.derivatives(q, g, ps)
         d_now = _distance(q, wt).min(axis=1)
-        movable = ~bad
+        movable = ~bad & ~held
         if fix_first:
             movable[0] = False
         grad[~movable] = 0.0
