@@ -42,22 +42,24 @@ couples only neighbours, so its Gauss–Newton Hessian is **tridiagonal**::
 
 plus, for the singularity term, ``ν τ_i (dω_ps/dψ_i)²`` on the diagonal (``dω_ps/dψ`` by a
 central difference along ``g``), and ``(H + λ I) δ = −∇E`` is solved in O(N)
-(:func:`scipy.linalg.solveh_banded`). A gradient step moves each ψ_i by its local gradient
-only; the banded solve moves a whole stretch of the path together (the long-wavelength mode
-that unwinds joint 6 over many turns), which gradient steps would take thousands of
-iterations to find.
+(:func:`scipy.linalg.solveh_banded`). A gradient step — even scaled by the diagonal —
+moves each ψ_i by its local gradient only; the banded solve moves a whole stretch of the path
+together (the long-wavelength mode that unwinds joint 6 over many turns). On the saddle at
+1 cm spacing the banded step converges in 20 iterations; the same loop with the diagonal
+alone is still 34% higher in ``E`` after 200, joint 6 still wound (range 9.8 rad vs 5.0).
 
-**Line search.** ``ψ + α δ`` with α halved until ``E`` decreases (Levenberg λ raised after a
-failure, lowered after a success). Every trial posture is recomputed by IK on the point's
-branch (2π copy nearest the linear prediction ``q_i + g_i α δ_i``); a point keeps its previous
-ψ for that trial if its IK fails, if it leaves the prediction by more than ``branch_tol``
-(a wrist flip or another branch change), or if its distance to the limits would fall below
-``floor = keep_fraction · (the plan's smallest distance to the limits)``. A trial is refused
-as a whole if it raises the largest ratio of a joint step to its speed-limit step bound above
-``max(1, the current ratio)``, or (``keep_peak_speed``) the largest joint speed above the
-plan's. Where the plan switches branch between two points (a joint step above ``branch_tol``,
-possible only with unbounded joint speeds), both points are held: the jump stays the plan's.
-Every accepted posture is thus within the limits, on its
+**Line search.** Every ψ_i moves at most ``max_step`` per iteration; a refused trial raises the
+Levenberg λ fourfold (a shorter, more gradient-like step), an accepted one lowers it threefold;
+a trial is accepted when ``E`` decreases. Every trial posture is recomputed by IK on the
+point's branch (2π copy nearest the linear prediction ``q_i + g_i δ_i``); a point keeps its
+previous ψ for that trial if its IK fails, if it leaves the prediction by more than
+``branch_tol`` (a wrist flip or another branch change), or if its distance to the limits would
+fall below ``floor = keep_fraction · (the plan's smallest distance to the limits)``. A trial is
+refused as a whole if it raises the largest ratio of a joint step to its speed-limit step bound
+above ``max(1, the current ratio)``, or (``keep_peak_speed``) the largest joint speed above the
+plan's. Where the plan switches branch between two points (a joint step above ``branch_tol``
+and a change of closed-form branch: a reconfiguration the speed bounds allowed), both points
+are held: the jump stays the plan's. Every accepted posture is thus within the limits, on its
 branch, and the plan's clearance to the limits is kept to ``keep_fraction`` of its value.
 
 **Ends and seams.** Both ends are free (the spin may relax at the start and at the end)
