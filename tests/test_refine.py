@@ -121,10 +121,13 @@ def test_criterion_a_milling_within_limits_where_twa_is_not(milling):
 
 
 def test_criterion_b_saddle_not_worse_than_twa(saddle):
-    robot, path, twa, plan = saddle
+    robot, path, _, plan = saddle
     sc = get_scenario("m710_saddle_weld", spacing=0.01)
-    # TWA without the singularity term has no latch jump on joint 6: the stricter baseline
-    twa_k0 = follow_path(robot, path, sc.q0, method="twa", w=sc.w)
+    # TWA's h acts once per point: at 1 cm (a tenth of the scenario's 1 mm points) w x 10 keeps
+    # the scenario's gain per metre of seam; with and without the singularity term
+    w10 = 10 * np.asarray(sc.w, dtype=float)
+    twa = follow_path(robot, path, sc.q0, method="twa", w=w10, k=sc.k)
+    twa_k0 = follow_path(robot, path, sc.q0, method="twa", w=w10)
     ref = refine_plan(robot, path, plan)
     m_ref = ref.result.metrics()
     assert m_ref["within_limits"]
