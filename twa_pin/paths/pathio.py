@@ -44,7 +44,7 @@ from ..model.frames import as_transform, parse_xyzrpy, rot_x, rot_y
 from .apt import DEFAULT_CHORD_TOL, RAPID_SPEED, looks_like_apt, read_apt
 from .csvpath import read_csv
 from .programs import looks_like_program, read_abb, read_fanuc, read_kuka
-from .reading import ReadPoints
+from .reading import MOTIONS, ReadPoints
 from .report import ReadReport
 from .toolpath import ToolPath
 from .units import length_unit
@@ -215,7 +215,7 @@ def parse_path(
             source, u["line"], f"{u['why']} (unsupported under --strict-input)", field=u["record"]
         )
     if flip_axis:
-        pts.e = [(-a, -b, -c) for a, b, c in pts.e]
+        pts.e = -np.asarray(pts.e, dtype=float).reshape(-1, 3)
     _apply_free_axis(pts, free_axis)
     path = _build(pts, source, speed, skip_rapid)
     return path if frame is None else path.transformed(frame)
@@ -410,7 +410,7 @@ def _check_magnitudes(p: np.ndarray, lines: list[int], source: str, units: str) 
     row, col = np.unravel_index(int(np.argmax(a > MAX_COORDINATE)), a.shape)
     raise PathFileError(
         source,
-        lines[row],
+        int(lines[row]),
         f"coordinate {p[row, col]:.6g} m is beyond {MAX_COORDINATE:g} m read in {units}: wrong "
         "unit? give --units mm|in (or UNITS/MM in an APT file, '# units: mm' in a CSV)",
         field="xyz"[col],
@@ -424,21 +424,23 @@ def _build(pts: ReadPoints, source: str, speed: float | None, skip_rapid: bool) 
 
 def _build_checked(pts: ReadPoints, source: str, speed, skip_rapid: bool) -> ToolPath:
     rep = pts.report
-    p_all = np.asarray(pts.p, dtype=float)
-    _check_magnitudes(p_all, pts.lines, source, rep.units)
+    p_all = np.asarray(pts.p, dtype=float).reshape(-1, 3)
+    lines_all = np.asarray(pts.lines, dtype=int)
+    _check_magnitudes(p_all, lines_all, source, rep.units)
+    motion_all = np.asarray(pts.motion, dtype=str)
     idx = np.arange(len(p_all))
     if skip_rapid:
-        keep = np.array([m == "process" for m in pts.motion], dtype=bool)
+        keep = motion_all == "process"
         if not keep.any():
             raise PathFileError(source, None, "--skip-rapid leaves no process point")
         rep.note(f"--skip-rapid: {int((~keep).sum())} rapid/air points dropped")
         idx = idx[keep]
-    p, e = p_all[idx], np.asarray(pts.e, dtype=float)[idx]
+    p, e = p_all[idx], np.asarray(pts.e, dtype=float).reshape(-1, 3)[idx]
     x = None if pts.x is None else np.asarray(pts.x, dtype=float)[idx]
-    motion = np.array([pts.motion[i] for i in idx], dtype=object)
-    segment = np.array([pts.segment[i] for i in idx], dtype=int)
-    lines = [pts.lines[i] for i in idx]
-    feeds = [pts.feed[i] for i in idx]
+    motion = motion_all[idx]
+    segment = np.asarray(pts.segment, dtype=int)[idx]
+    lines = lines_all[idx]
+    feeds = _feed_array(pts.feed)[idx]
     meta = {"source": source, "format": rep.format.split()[0], "units": rep.units}
     extent = float(np.linalg.norm(p_all.max(axis=0) - p_all.min(axis=0)))
     meta["file_extent_m"] = extent
@@ -459,19 +461,16 @@ def _build_checked(pts: ReadPoints, source: str, speed, skip_rapid: bool) -> Too
             rep.note(f"{meta['duplicates_dropped']} points equal to the one before dropped")
         p, e, motion, segment = p[k], e[k], motion[k], segment[k]
         x = None if x is None else x[k]
-        lines = [ln for ln, kk in zip(lines, k, strict=True) if kk]
-        feeds = [f for f, kk in zip(feeds, k, strict=True) if kk]
+        lines, feeds = lines[k], feeds[k]
         first = pts.first_feed
         if first is None:
-            first = next(((f, ln) for f, ln in zip(feeds, lines, strict=True) if f), None)
+            given = np.flatnonzero(~np.isnan(feeds) & (feeds != 0))
+            first = (float(feeds[given[0]]), int(lines[given[0]])) if len(given) else None
         t = _times(p, e, motion, feeds, lines, speed, first, rep, source)
         meta["time_source"] = _time_source(feeds, motion, speed)
         if speed is not None:
             meta["speed_m_per_s"] = speed
-    counts: dict[str, int] = {}
-    for m in motion:
-        counts[m] = counts.get(m, 0) + 1
-    rep.motion_counts = counts
+    rep.motion_counts = _motion_counts(motion)
     rep.segments = _segments(motion, segment, lines)
     meta["n_points"] = int(len(p))
     meta["length_m"] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
@@ -480,43 +479,63 @@ def _build_checked(pts: ReadPoints, source: str, speed, skip_rapid: bool) -> Too
     meta["read_report"] = rep.as_dict()
     meta["read_summary"] = rep.summary()
     try:
-        return ToolPath(t, p, e, x, Path(source).stem or "path", meta, motion.astype(str), segment)
+        return ToolPath(t, p, e, x, Path(source).stem or "path", meta, motion, segment)
     except InputError as exc:  # e.g. time stamps too close to be distinct in floating point
         raise PathFileError(source, None, str(exc)) from None
 
 
+def _motion_counts(motion: np.ndarray) -> dict[str, int]:
+    """Points per motion type, in the order the types first appear."""
+    found = []
+    for kind in MOTIONS:
+        hit = motion == kind
+        if hit.any():
+            found.append((int(np.argmax(hit)), kind, int(hit.sum())))
+    if sum(n for _, _, n in found) != len(motion):  # a kind beyond MOTIONS
+        kinds, first_at, n_of = np.unique(motion, return_index=True, return_counts=True)
+        found = [(int(a), str(k), int(n)) for k, a, n in zip(kinds, first_at, n_of, strict=True)]
+    return {kind: n for _, kind, n in sorted(found)}
+
+
+def _feed_array(feed) -> np.ndarray:
+    """Feeds [m/s] as floats, ``NaN`` where none is in force (``None`` in a list)."""
+    if isinstance(feed, np.ndarray):
+        return feed.astype(float)
+    return np.array([np.nan if f is None else f for f in feed], dtype=float)
+
+
 def _time_source(feeds, motion, speed) -> str:
-    used_feed = any(f is not None for f in feeds[1:])
+    used_feed = bool(np.any(~np.isnan(feeds[1:])))
     src = "feed in the file" if used_feed else ("speed" if speed is not None else "first feed")
-    if any(m != "process" for m in motion[1:]):
+    if np.any(motion[1:] != "process"):
         src += f", rapid/air moves at {RAPID_SPEED:g} m/s"
     return src
 
 
 def _times(p, e, motion, feeds, lines, speed, first_feed, rep, source) -> np.ndarray:
+    """Time stamps [s] ``(n,)``: each move's length (:func:`_segment_lengths`) over its speed —
+    the feed in force at its end point, :data:`RAPID_SPEED` for rapid/air moves, ``speed`` (else
+    the file's first feed) for process moves with none."""
     if len(p) < 2:
         return np.zeros(1)
     seg = _segment_lengths(p, e)
-    v = np.empty(len(seg))
-    before = 0
-    for n in range(len(seg)):
-        d = n + 1
-        if motion[d] != "process":
-            v[n] = RAPID_SPEED
-            continue
-        f = feeds[d]
-        if f is None:
-            before += 1
-            if speed is not None:
-                f = speed
-            elif first_feed is not None:
-                f = first_feed[0]
-            else:
-                raise InputError(
-                    f"{source}:{lines[d]}: this move has no feed (no FEDRAT or program speed "
-                    "before it, none in the file): give a speed [m/s] (option --speed)"
-                )
-        v[n] = f
+    process = motion[1:] == "process"
+    f = feeds[1:]
+    missing = process & np.isnan(f)
+    before = int(missing.sum())
+    fill = np.nan
+    if before:
+        if speed is not None:
+            fill = speed
+        elif first_feed is not None:
+            fill = first_feed[0]
+        else:
+            d = int(np.flatnonzero(missing)[0]) + 1
+            raise InputError(
+                f"{source}:{lines[d]}: this move has no feed (no FEDRAT or program speed "
+                "before it, none in the file): give a speed [m/s] (option --speed)"
+            )
+    v = np.where(process, np.where(missing, fill, f), RAPID_SPEED)
     if before:
         if speed is not None:
             rep.note(
@@ -531,18 +550,21 @@ def _times(p, e, motion, feeds, lines, speed, first_feed, rep, source) -> np.nda
 
 
 def _segments(motion, segment, lines) -> list[dict]:
-    out = []
-    for i in range(len(motion)):
-        if i == 0 or motion[i] != motion[i - 1] or segment[i] != segment[i - 1]:
-            out.append(
-                {
-                    "kind": str(motion[i]),
-                    "group": int(segment[i]),
-                    "first_point": i,
-                    "last_point": i,
-                    "first_line": int(lines[i]),
-                }
-            )
-        else:
-            out[-1]["last_point"] = i
-    return out
+    """Runs of equal (motion, segment) as dicts: kind, group, first/last point, first line."""
+    n = len(motion)
+    if n == 0:
+        return []
+    starts = np.concatenate(
+        [[0], np.flatnonzero((motion[1:] != motion[:-1]) | (segment[1:] != segment[:-1])) + 1]
+    )
+    ends = np.concatenate([starts[1:] - 1, [n - 1]])
+    return [
+        {
+            "kind": str(motion[a]),
+            "group": int(segment[a]),
+            "first_point": int(a),
+            "last_point": int(b),
+            "first_line": int(lines[a]),
+        }
+        for a, b in zip(starts, ends, strict=True)
+    ]

@@ -34,6 +34,11 @@ class ReadPoints:
         segment: segment number per point (a new one at each tool change / process on-off).
         report: the read report being filled.
         first_feed: the file's first feed [m/s] and its line, for motion before it.
+
+    A reader that reads a whole file at once (the CSV fast reader) may store numpy arrays
+    instead of lists: ``p``, ``e`` ``(n, 3)``, ``lines``, ``segment`` ``(n,)`` int,
+    ``motion`` ``(n,)`` str and ``feed`` ``(n,)`` float with ``NaN`` for "none in force";
+    :func:`~twa_pin.paths.pathio.load_path` accepts both.
     """
 
     lines: list[int] = field(default_factory=list)
@@ -82,8 +87,14 @@ def number(tok: str, source: str, line: int, name: str) -> float:
 
 
 def unit_axis(vals, source: str, line: int, what: str = "i,j,k") -> tuple[float, float, float]:
-    """``vals[:3]`` normalised; a zero vector is a :class:`PathFileError`."""
-    n = math.sqrt(vals[0] ** 2 + vals[1] ** 2 + vals[2] ** 2)
+    """``vals[:3]`` normalised; a zero vector is a :class:`PathFileError`.
+
+    The norm is ``sqrt(a² + b² + c²)`` (the CSV fast reader computes the same, same rounding);
+    ``math.hypot`` where the squares overflow (components beyond ~1e154)."""
+    try:
+        n = math.sqrt(vals[0] ** 2 + vals[1] ** 2 + vals[2] ** 2)
+    except OverflowError:
+        n = math.hypot(vals[0], vals[1], vals[2])
     if not math.isfinite(n) or n < 1e-12:
         raise PathFileError(
             source, line, f"direction {list(vals[:3])} is zero: cannot normalise", field=what
