@@ -61,15 +61,17 @@ def test_linearise_arc_direct():
     assert np.all(pts[:, 1] > 0)  # counter-clockwise about +z goes through +y
 
 
-def test_csys_matrix_moves_points_and_resets_the_tool_axis():
+def test_csys_matrix_sets_the_tool_axis_and_leaves_points_in_the_part_frame():
+    # SolidWorks CAM: CSYS is the setup frame; GOTO values are already in the part frame
     text = (
         "UNITS/MM\nFEDRAT/600\nGOTO/0,0,0,0,1,0\nGOTO/10,0,0\n"
-        "TRNTYP/WORLD,0,0,0\nCSYS/0,-1,0,100,1,0,0,0,0,0,1,50\nGOTO/10,0,0\n"
+        "TRNTYP/WORLD,0,0,0\nCSYS/0,-1,0,100,0,0,-1,0,1,0,0,50\nGOTO/10,0,0\nGOTO/20,0,0\n"
     )
     p = parse_path(text)
     np.testing.assert_allclose(p.e[1], [0, 1, 0])  # 3-value GOTO keeps the axis in force
-    np.testing.assert_allclose(p.p[2], [0.1, 0.01, 0.05], atol=1e-12)  # R (10,0,0) + t
-    np.testing.assert_allclose(p.e[2], [0, 0, 1], atol=1e-12)  # the new frame's local +z
+    np.testing.assert_allclose(p.p[2], [0.01, 0.0, 0.0], atol=1e-12)  # not moved by [R|t]
+    np.testing.assert_allclose(p.e[2], [0, -1, 0], atol=1e-12)  # R's z column
+    np.testing.assert_allclose(p.e[3], [0, -1, 0], atol=1e-12)
     rep = p.meta["read_report"]
     assert "CSYS 12-value" in rep["frames"] and "1 not identity" in rep["frames"]
 

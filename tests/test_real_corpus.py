@@ -15,10 +15,15 @@ import numpy as np
 import pytest
 
 from twa_pin import cli
+from twa_pin.paths.apt import read_apt
 from twa_pin.paths.pathio import load_path
+from twa_pin.paths.reading import ReadPoints
+from twa_pin.paths.report import ReadReport
 
 REAL = Path(__file__).resolve().parent / "data" / "real"
 APT = REAL / "cam" / "SlewMachine.apt"
+ROTATE = REAL / "cam" / "RotateThin.apt"  # 30 full circles, clockwise arcs
+TILT = REAL / "cam" / "Telemecanique-Tilt-Support1.apt"  # 6-value GOTO, tilted CSYS
 LS = REAL / "programs" / "surface.ls"
 URDF = REAL / "urdf" / "m710ic.urdf"
 XACRO = REAL / "urdf" / "fanuc_m16ib_support" / "urdf" / "m16ib20.xacro"
@@ -44,6 +49,78 @@ def _solve(tmp_path, *argv, name="out"):
     return code, out
 
 
+CAM = ["--part-frame", "900mm -100mm 300mm 0 0 0", "--flip-axis"]
+LS_TOOL = ["--tool", "0 0 100mm 0 0 0"]
+ROBOTS = REAL / "robots"
+#: every corpus file, solved unchanged with flags only: (id, argv, what the read must say)
+CORPUS = [
+    ("SlewMachine.apt", ["--robot", "fanuc_m16ib", "--path", str(APT), *CAM], "mm"),
+    ("RotateThin.apt", ["--robot", "fanuc_m16ib", "--path", str(ROTATE), *CAM], "mm"),
+    (
+        "Telemecanique-Tilt-Support1.apt",
+        ["--robot", "fanuc_m16ib", "--path", str(TILT), *CAM],
+        "mm",
+    ),
+    ("surface.ls", ["--robot", "fanuc_m710ic50", "--path", str(LS), *LS_TOOL], "mm"),
+    (
+        "m710ic.urdf",
+        ["--robot", str(URDF), "--flange", "tool0", "--path", str(LS), *LS_TOOL]
+        + ["--part-frame", "-2.5 0 0 0 0 0"],
+        "mm",
+    ),
+    ("m16ib20.xacro", ["--robot", str(XACRO), *PKG, "--path", str(APT), *CAM], "mm"),
+    (
+        "abb_irb2400.urdf",
+        [
+            "--robot",
+            str(ROBOTS / "abb_irb2400.urdf"),
+            "--flange",
+            "tool0",
+            "--path",
+            str(APT),
+            *CAM,
+        ],
+        "mm",
+    ),
+    (
+        "kuka_kr16_2.urdf",
+        [
+            "--robot",
+            str(ROBOTS / "kuka_kr16_2.urdf"),
+            "--flange",
+            "tool0",
+            "--path",
+            str(APT),
+            *CAM,
+        ],
+        "mm",
+    ),
+]
+
+
+def test_the_corpus_table_names_every_file():
+    on_disk = {p.name for p in REAL.rglob("*") if p.is_file() and p.suffix != ".md"}
+    on_disk -= {"m16ib20_macro.xacro", "common_materials.xacro", "common_colours.xacro"}
+    assert on_disk == {name for name, _, _ in CORPUS}
+
+
+@pytest.mark.parametrize(("name", "argv", "units"), CORPUS, ids=[c[0] for c in CORPUS])
+def test_every_corpus_file_solves_unchanged(name, argv, units, tmp_path, capsys):
+    """Done-when of issue 14: exit 0 with flags only, the unit read from the file and said so,
+    every point solved, arcs (if any) linearised within the chord tolerance."""
+    code, out = _solve(tmp_path, *argv)
+    printed = capsys.readouterr().out
+    assert code == 0, printed
+    metrics = json.loads((out / "metrics.json").read_text())
+    rep = json.loads((out / "run.json").read_text())["read_report"]
+    assert metrics["complete"] and metrics["max_position_error"] < 1e-5
+    assert rep["units"] == units and not rep["units_assumed"]
+    assert f"units {units} ({rep['units_source']})" in printed  # the unit is reported
+    arcs = rep["arcs"]
+    assert arcs["max_chord_error_m"] <= (arcs["chord_tol_m"] or 0.0) + 1e-12
+    assert rep["records"]  # the hand count of what was used and ignored is stored
+
+
 def test_cam_apt_hand_count():
     rep = load_path(APT).meta["read_report"]
     counts = {k: (v["count"], v["status"]) for k, v in rep["records"].items()}
@@ -64,37 +141,57 @@ def test_cam_apt_hand_count():
 
 
 def _analytic_arcs(text: str):
-    """(start, end, centre) of every CIRCLE, from the GOTO before and after it [mm]."""
+    """(start, end, centre, axis) of every CIRCLE, from the GOTO before and after it [mm]."""
     lines = text.splitlines()
     arcs = []
     for i, ln in enumerate(lines):
         if ln.startswith("CIRCLE/"):
             before = next(x for x in reversed(lines[:i]) if x.startswith("GOTO/"))
             after = next(x for x in lines[i + 1 :] if x.startswith("GOTO/"))
-            vec = [[float(v) for v in s.split("/")[1].split(",")[:3]] for s in (before, after, ln)]
-            arcs.append(tuple(np.array(v) for v in vec))
+            s, e = ([float(v) for v in g.split("/")[1].split(",")[:3]] for g in (before, after))
+            c = [float(v) for v in ln.split("/")[1].split(",")[:6]]
+            arcs.append((np.array(s), np.array(e), np.array(c[:3]), np.array(c[3:6])))
     return arcs
 
 
-def test_cam_apt_arcs_keep_their_length():
+def _arc_length_mm(s, e, c, n):
+    """r·θ, θ counter-clockwise about n (right hand) from s to e, 2π when s = e; planar arcs."""
+    n = n / np.linalg.norm(n)
+    a, b = s - c - (s - c) @ n * n, e - c - (e - c) @ n * n
+    theta = math.atan2(np.cross(a, b) @ n, a @ b) % (2 * math.pi)
+    if np.allclose(s, e, atol=1e-9):
+        theta = 2 * math.pi
+    return np.linalg.norm(a) * theta
+
+
+@pytest.mark.parametrize("apt", [APT, ROTATE], ids=["SlewMachine", "RotateThin"])
+def test_cam_apt_arcs_keep_their_length(apt):
     tol = 1e-4
-    p = load_path(APT, chord_tol=tol)
-    total = 0.0
-    for s, e, c in _analytic_arcs(APT.read_text()):
-        a, b = (s - c)[:2], (e - c)[:2]
-        theta = math.atan2(a[0] * b[1] - a[1] * b[0], a @ b) % (2 * math.pi)  # CCW about +z
-        total += np.linalg.norm(a) * theta * 1e-3
+    text = apt.read_text()
+    arcs = _analytic_arcs(text)
+    p = load_path(apt, chord_tol=tol)
     rep = p.meta["read_report"]["arcs"]
-    assert rep["length_m"] == pytest.approx(total, rel=1e-9)
-    # each arc's polyline, from its start GOTO to its end GOTO, within tol of r·θ
-    for s, e, c in _analytic_arcs(APT.read_text()):
-        i0 = int(np.argmin(np.linalg.norm(p.p - s * 1e-3, axis=1)))
-        i1 = i0 + 1 + int(np.argmin(np.linalg.norm(p.p[i0 + 1 :] - e * 1e-3, axis=1)))
-        a, b = (s - c)[:2], (e - c)[:2]
-        theta = math.atan2(a[0] * b[1] - a[1] * b[0], a @ b) % (2 * math.pi)
-        analytic = np.linalg.norm(a) * theta * 1e-3
-        poly = float(np.sum(np.linalg.norm(np.diff(p.p[i0 : i1 + 1], axis=0), axis=1)))
-        assert 0 <= analytic - poly <= tol
+    assert rep["count"] == len(arcs)
+    assert rep["length_m"] == pytest.approx(sum(_arc_length_mm(*a) for a in arcs) * 1e-3)
+    # each arc's polyline (start point, the points added for it, the closing GOTO): its
+    # length is within the chord tolerance below r·θ
+    pts = ReadPoints(source=str(apt), report=ReadReport())
+    read_apt(text, pts, chord_tol=tol)
+    lines, xyz = np.asarray(pts.lines), np.asarray(pts.p)
+    rows = text.splitlines()
+    closing = []
+    for i, row in enumerate(rows):
+        if row.startswith("CIRCLE/"):
+            closing.append(next(k for k in range(i + 1, len(rows)) if rows[k].startswith("GOTO/")))
+    full = 0
+    for (s, e, c, n), k in zip(arcs, closing, strict=True):
+        idx = np.flatnonzero(lines == k + 1)
+        chain = xyz[np.concatenate([[idx[0] - 1], idx])]
+        poly = float(np.sum(np.linalg.norm(np.diff(chain, axis=0), axis=1)))
+        analytic = _arc_length_mm(s, e, c, n) * 1e-3
+        assert 0 <= analytic - poly <= tol, (k + 1, analytic, poly)
+        full += np.allclose(s, e)
+    assert rep["full_circles"] == full
 
 
 def test_cam_apt_solves_and_records_the_report(tmp_path):
@@ -160,3 +257,15 @@ def test_unreachable_first_point_says_how_far(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 3
     assert "beyond the reach bound" in err and "--units" in err and "--part-frame" in err
+
+
+def test_solidworks_csys_is_the_setup_frame_not_a_transform():
+    """The tilted setup of the corpus (CSYS z column = 10° about y): SolidWorks CAM writes its
+    6-value GOTOs in the part frame with that axis, so points are not moved by [R|t] and every
+    tool axis is the CSYS z column (3-value GOTOs of the drilling ops included)."""
+    p = load_path(TILT)
+    tilt = np.array([-math.sin(math.radians(10)), 0.0, math.cos(math.radians(10))])
+    np.testing.assert_allclose(p.e, np.tile(tilt, (len(p.e), 1)), atol=2e-6)
+    first = next(ln for ln in TILT.read_text().splitlines() if ln.startswith("GOTO/"))
+    np.testing.assert_allclose(p.p[0], [float(v) * 1e-3 for v in first[5:].split(",")[:3]])
+    assert "3 not identity" in p.meta["read_report"]["frames"]

@@ -27,11 +27,16 @@ record is named by its first line. Records and what they mean here:
 * ``MULTAX/ON|OFF``, ``TLAXIS/i,j,k``: noted / the tool axis for three-value GOTOs.
 * Frame records, by CAM system (named in the report):
 
-  - ``CSYS/`` with 12 values (SolidWorks CAM / CAMWorks): a row-major 3×4 matrix ``[R | t]``
-    that maps the following coordinates (and axes) into the part frame,
-    ``p_part = R p + t`` (t in file units); a new frame resets the tool axis to its local +z;
+  - ``CSYS/`` with 12 values (SolidWorks CAM / CAMWorks): a row-major 3×4 matrix ``[R | t]``,
+    the setup's local machining frame in the part frame. The ``GOTO``/``CIRCLE`` values that
+    follow stay **in the part frame** (SolidWorks CAM writes them there: in the corpus's
+    tilted file every 6-value ``GOTO`` axis equals ``R``'s z column, as the post-processor
+    of the same repository checks); the record sets the tool axis of 3-value ``GOTO`` records to
+    that z column ``R[:, 2]``;
   - ``MSYS/ox,oy,oz,xi,xj,xk,yi,yj,yk`` (Siemens NX CLSF): the machine coordinate system's
-    origin and x, y axes in the part frame, with the same meaning;
+    origin and x, y axes in the part frame; the coordinates that follow are in it and are
+    mapped into the part frame, ``p_part = R p + o`` (o in file units), and the tool axis is
+    reset to its local +z;
   - ``TRNTYP/WORLD,…``: the following ``CSYS`` is relative to the world (part) frame — the
     only form supported; others are reported as unsupported.
 
@@ -395,17 +400,23 @@ def read_apt(
             except ValueError:
                 vals = []
             if major == "CSYS" and len(vals) == 12:
-                frame = _frame_csys(vals, source, lineno)
-                name = "CSYS 12-value row-major [R|t] local→part (SolidWorks CAM / CAMWorks)"
+                given = _frame_csys(vals, source, lineno)
+                new_frame, new_axis = np.eye(4), given[:3, 2].copy()
+                name = (
+                    "CSYS 12-value [R|t] = setup frame, points stay in the part frame, tool "
+                    "axis R[:,2] (SolidWorks CAM / CAMWorks)"
+                )
             elif major == "MSYS" and len(vals) == 9:
-                frame = _frame_msys(vals, source, lineno)
+                given = new_frame = _frame_msys(vals, source, lineno)
+                new_axis = np.array([0.0, 0.0, 1.0])
                 name = "MSYS origin + x + y axes local→part (Siemens NX CLSF)"
             else:
                 unsupported(major, lineno, f"{major} with {len(args)} values: convention unknown")
                 continue
-            frames_seen.setdefault(name, []).append(int(not np.allclose(frame, np.eye(4))))
-            axis_local = np.array([0.0, 0.0, 1.0])
-            last_local = None if last_local is None else _relocal(pts, frame, scale)
+            frames_seen.setdefault(name, []).append(int(not np.allclose(given, np.eye(4))))
+            if last_local is not None and not np.array_equal(new_frame, frame):
+                last_local = _relocal(pts, new_frame, scale)
+            frame, axis_local = new_frame, new_axis
             rep.record(major, lineno)
         elif major == "TRNTYP":
             if args and args[0].upper() == "WORLD":
