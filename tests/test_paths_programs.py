@@ -1,8 +1,11 @@
 """Robot programs as paths: FANUC TP, ABB RAPID, KUKA KRL — full orientation, free axis.
 
-The FANUC file is real (tests/data/real/programs/surface.ls). No ABB or KUKA program with a
-licence that allows copying was found (tests/data/real/README.md): their readers are tested
-here on short programs written for the test, which are syntax examples, not corpus files.
+The FANUC file is real (tests/data/real/programs/surface.ls), and so is one ABB module
+(tests/data/real/programs/TowerOfHanoi_T_ROB_R.mod, MIT): a pick-and-place program whose
+moves are mostly ``Offs(...)`` of two robtargets with offsets computed at run time. No KUKA
+program with a licence that allows copying was found (tests/data/real/README.md): the KRL
+reader, and the RAPID forms the real module lacks, are tested here on short programs written
+for the test, which are syntax examples, not corpus files.
 """
 
 from __future__ import annotations
@@ -130,3 +133,42 @@ def test_kuka_e6pos_with_free_axis_x(tmp_path):
     assert np.diff(p.t)[1] == pytest.approx(0.1 / 0.05)
     dat_only = load_path(tmp_path / "seam.dat", speed=0.1)  # declarations carry no speed
     assert len(dat_only) == 2
+
+
+def test_abb_real_module_hand_count():
+    """The real RAPID module, counted by hand: 2 robtargets (lines 67, 68); MoveJ Target_INIT
+    (87); 11 MoveL Offs(Target_GRASP, …) (95 … 157) whose offsets are RAPID expressions
+    (reported, not evaluated); a MoveAbsJ (163); Path_Init's MoveL Target_INIT (267, equal to
+    the point before: dropped) and MoveL Target_GRASP (268)."""
+    p = load_path(REAL / "programs" / "TowerOfHanoi_T_ROB_R.mod")
+    rep = p.meta["read_report"]
+    assert rep["records"]["robtarget"] == {"count": 2, "first_line": 67, "status": "used"}
+    assert rep["records"]["MoveJ"] == {"count": 1, "first_line": 87, "status": "used"}
+    assert rep["records"]["MoveL"] == {"count": 13, "first_line": 95, "status": "unsupported"}
+    assert rep["records"]["MoveAbsJ"]["count"] == 1
+    offs = [u for u in rep["unsupported"] if u["record"] == "MoveL"]
+    assert [u["line"] for u in offs] == [95, 114, 118, 119, 126, 127, 128, 129, 136, 149, 157]
+    assert all("Offs(Target_GRASP, …)" in u["why"] for u in offs)
+    assert "expressions" in offs[0]["why"]
+    np.testing.assert_allclose(p.p * 1e3, [[63.216469094, -163.494541756, 161.324792507],
+                                           [457.32, -57.631690972, 48.054366948]])  # fmt: skip
+    assert list(p.motion) == ["air", "process"]
+    # the grasp orientation [0.5,-0.866025404,0,0]: 120° about x, so the tool z is (0, -s, c)
+    c, s = math.cos(math.radians(120)), math.sin(math.radians(120))
+    np.testing.assert_allclose(p.e[1], [0, s, c], atol=1e-8)
+
+
+def test_abb_offs_and_reltool_with_numbers():
+    text = (
+        "MODULE M\n  CONST robtarget p1:=[[100,0,500],[0,0,1,0],[0,0,0,0],"
+        "[9E9,9E9,9E9,9E9,9E9,9E9]]"
+        ";\n  PROC main()\n    MoveL p1, v100, fine, tool0;\n"
+        "    MoveL Offs(p1, 10, 0, -20), v100, fine, tool0;\n"
+        "    MoveL RelTool(p1, 0, 0, 30), v100, fine, tool0;\n"
+        "    MoveL Offs(p1, dx, 0, 0), v100, fine, tool0;\n  ENDPROC\nENDMODULE\n"
+    )
+    p = parse_path(text, fmt="abb")
+    # q = [0,0,1,0]: 180° about y, tool z = -z of the work object, so RelTool +30 goes down
+    np.testing.assert_allclose(p.p * 1e3, [[100, 0, 500], [110, 0, 480], [100, 0, 470]], atol=1e-9)
+    (u,) = p.meta["read_report"]["unsupported"]
+    assert u["line"] == 7 and "Offs(p1, …): offsets are RAPID expressions" in u["why"]

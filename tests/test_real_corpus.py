@@ -24,6 +24,7 @@ REAL = Path(__file__).resolve().parent / "data" / "real"
 APT = REAL / "cam" / "SlewMachine.apt"
 ROTATE = REAL / "cam" / "RotateThin.apt"  # 30 full circles, clockwise arcs
 TILT = REAL / "cam" / "Telemecanique-Tilt-Support1.apt"  # 6-value GOTO, tilted CSYS
+RAPID = REAL / "programs" / "TowerOfHanoi_T_ROB_R.mod"  # ABB RAPID, MIT
 LS = REAL / "programs" / "surface.ls"
 URDF = REAL / "urdf" / "m710ic.urdf"
 XACRO = REAL / "urdf" / "fanuc_m16ib_support" / "urdf" / "m16ib20.xacro"
@@ -66,6 +67,12 @@ CORPUS = [
         "m710ic.urdf",
         ["--robot", str(URDF), "--flange", "tool0", "--path", str(LS), *LS_TOOL]
         + ["--part-frame", "-2.5 0 0 0 0 0"],
+        "mm",
+    ),
+    (
+        "TowerOfHanoi_T_ROB_R.mod",
+        ["--robot", str(ROBOTS / "abb_irb2400.urdf"), "--flange", "tool0", "--path", str(RAPID)]
+        + ["--part-frame", "700mm 0 400mm 0 0 0", *LS_TOOL],
         "mm",
     ),
     ("m16ib20.xacro", ["--robot", str(XACRO), *PKG, "--path", str(APT), *CAM], "mm"),

@@ -20,6 +20,9 @@ Formats:
 * **ABB RAPID**: ``robtarget`` data ``[[x,y,z],[q1,q2,q3,q4],…]`` [mm, quaternion w-first]
   and ``MoveL/MoveJ/MoveC/ArcL/ArcC`` instructions (by name or inline); ``vNNN`` speeds
   [mm/s]; ``MoveJ`` is an air move; ``ArcLStart … ArcLEnd`` are process.
+  ``Offs(p, dx, dy, dz)`` (displaced in the work object's axes) and ``RelTool(p, dx, dy, dz)``
+  (in the target's tool axes, no rotation switches) are applied when the offsets are numbers;
+  offsets that are RAPID expressions are not evaluated and the move is reported.
 * **KUKA KRL**: ``E6POS``/``POS``/``FRAME`` data ``{X, Y, Z, A, B, C}`` [mm, deg] with
   ``R = Rz(A)·Ry(B)·Rx(C)``, in the order of the ``LIN``/``PTP``/``CIRC`` motions (``PTP`` =
   air), or in declaration order for a ``.dat`` without motions; ``$VEL.CP`` [m/s].
@@ -152,7 +155,10 @@ def read_fanuc(text: str, pts: ReadPoints, fk=None) -> ReadPoints:
             rep.record(f"{kind} move", i)
             if kind == "C":
                 rep.unsupported_record(
-                    "C move", i, "circular move: via and end points kept, arc not generated"
+                    "C move",
+                    i,
+                    "circular move: via and end points kept, arc not generated",
+                    counted=True,
                 )
         else:
             kind, num, rest = "C", int(via.group(1)), via.group(2)
@@ -231,20 +237,23 @@ _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 
 _ABB_BLOCK = re.compile(
     r"^\s*(LOCAL\s+)?(MODULE|ENDMODULE|PROC|ENDPROC|FUNC|ENDFUNC|TRAP|ENDTRAP|IF|ENDIF|ELSE|"
-    r"WHILE|ENDWHILE|FOR|ENDFOR)\b",
+    r"WHILE|ENDWHILE|FOR|ENDFOR|TEST|ENDTEST|ELSEIF)\b",
     re.I,
 )
+_ABB_LABEL = re.compile(r"^\s*(?:CASE\b[^:;]*|DEFAULT\s*):(?!=)", re.I)
 
 
 def _abb_statements(text: str):
     """``(line, statement)`` with ``!`` comments removed, split at ``;``."""
     buf, start = [], 1
     for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("!", 1)[0]
+        line = _ABB_LABEL.sub("", raw.split("!", 1)[0])  # "CASE 1:" labels a statement
         if not "".join(buf).strip() and ";" not in line and _ABB_BLOCK.match(line):
             continue  # MODULE / PROC main() / ENDPROC … lines carry no statement
-        if not buf:
-            start = lineno
+        if not "".join(buf).strip():
+            if not line.strip():
+                continue  # blank or comment-only: a statement starts on its first text line
+            buf, start = [], lineno
         buf.append(line)
         joined = " ".join(buf)
         if ";" in line:
@@ -300,20 +309,26 @@ def read_abb(text: str, pts: ReadPoints) -> ReadPoints:
         rep.record(instr, line)
         lo = instr.lower()
         if lo == "moveabsj":
-            rep.unsupported_record(instr, line, "joint target not converted")
+            rep.unsupported_record(instr, line, "joint target not converted", counted=True)
             continue
         args = _split_args(rest)
+        shifted = _abb_displaced(args[0], targets, source, line) if args else None
+        if isinstance(shifted, str):
+            rep.unsupported_record(instr, line, shifted, counted=True)
+            continue
         targets_here = [a for a in args[:2] if a.startswith("[") or a.lower() in targets]
-        if not targets_here:
+        if shifted is None and not targets_here:
             rep.unsupported_record(
                 instr,
                 line,
-                f"target {args[0][:30] if args else ''!r} not "
-                "a robtarget of this module (Offs/RelTool not applied)",
+                f"target {args[0][:30] if args else ''!r} is not a robtarget of this module",
+                counted=True,
             )
             continue
         if lo in ("movec", "arcc", "arccstart", "arccend"):
-            rep.unsupported_record(instr, line, "circular move: via and end points kept")
+            rep.unsupported_record(
+                instr, line, "circular move: via and end points kept", counted=True
+            )
         else:
             targets_here = targets_here[:1]
         sp = next((a for a in args if re.fullmatch(r"v\d+(\.\d*)?", a, re.I)), None)
@@ -321,6 +336,10 @@ def read_abb(text: str, pts: ReadPoints) -> ReadPoints:
         wo = re.search(r"\\WObj\s*:=\s*(\w+)", rest, re.I)
         wobjs.add(wo.group(1) if wo else "wobj0")
         motion = "air" if lo.startswith("movej") else "process"
+        if shifted is not None:
+            targets_here = []
+            _add(pts, line, *shifted, feed, motion, segment)
+            seg_points += 1
         for tgt in targets_here:
             tline, lit = (line, tgt) if tgt.startswith("[") else targets[tgt.lower()]
             p, rot = _abb_target(lit, source, tline)
@@ -344,12 +363,34 @@ def read_abb(text: str, pts: ReadPoints) -> ReadPoints:
     return pts
 
 
+_ABB_SHIFT = re.compile(r"^(Offs|RelTool)\s*\((.*)\)\s*$", re.I | re.S)
+
+
+def _abb_displaced(arg: str, targets: dict, source: str, line: int):
+    """``Offs(p, dx, dy, dz)`` / ``RelTool(p, dx, dy, dz)`` as ``(position [m], rotation)``;
+    ``None`` when ``arg`` is neither; a reason (str) when it cannot be applied."""
+    m = _ABB_SHIFT.match(arg)
+    if not m:
+        return None
+    func, inner = m.group(1), _split_args(m.group(2))
+    name = inner[0] if inner else ""
+    shown = f"{func}({name}, …)"
+    if len(inner) != 4 or not (name.startswith("[") or name.lower() in targets):
+        return f"{shown}: not a robtarget of this module with three offsets (not applied)"
+    if not all(re.fullmatch(_NUM, d.strip()) for d in inner[1:]):
+        return f"{shown}: offsets are RAPID expressions, not evaluated"
+    tline, lit = (line, name) if name.startswith("[") else targets[name.lower()]
+    p, rot = _abb_target(lit, source, tline)
+    d = np.array([float(v) for v in inner[1:]]) * _MM
+    return (p + d, rot) if func.lower() == "offs" else (p + rot @ d, rot)
+
+
 def _split_args(rest: str) -> list[str]:
     out, depth, cur = [], 0, []
     for ch in rest:
-        if ch == "[":
+        if ch in "[({":
             depth += 1
-        elif ch == "]":
+        elif ch in "])}":
             depth -= 1
         if ch == "," and depth == 0:
             out.append("".join(cur).strip())
@@ -415,7 +456,7 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
         rep.record(kind, i)
         refs = [m.group(2)] + ([m.group(3)] if m.group(3) else [])
         if kind in ("CIRC", "SCIRC"):
-            rep.unsupported_record(kind, i, "circular move: via and end points kept")
+            rep.unsupported_record(kind, i, "circular move: via and end points kept", counted=True)
         else:
             refs = refs[:1]
         for ref in refs:
@@ -426,7 +467,9 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
                 if key not in decls and "X" + key in decls:
                     key = "X" + key
                 if key not in decls:
-                    rep.unsupported_record(kind, i, f"position {ref} not declared in the file(s)")
+                    rep.unsupported_record(
+                        kind, i, f"position {ref} not declared in the file(s)", counted=True
+                    )
                     continue
                 p, rot = _kuka_pose(decls[key][1], source, i)
             _add(pts, i, p, rot, feed, "air" if kind.endswith("PTP") else "process", 0)

@@ -66,9 +66,13 @@ class ReadReport:
             if status == "unsupported" or (status == "used" and entry["status"] == "ignored"):
                 entry["status"] = status
 
-    def unsupported_record(self, kind: str, line: int, why: str) -> None:
-        """A record whose meaning the reader does not reproduce: counted and listed."""
-        self.record(kind, line, "unsupported")
+    def unsupported_record(self, kind: str, line: int, why: str, *, counted: bool = False) -> None:
+        """A record whose meaning the reader does not reproduce: counted (unless the reader
+        already counted this record with :meth:`record`: ``counted=True``) and listed."""
+        if counted:
+            self.records[kind]["status"] = "unsupported"
+        else:
+            self.record(kind, line, "unsupported")
         self.unsupported.append({"line": line, "record": kind, "why": why})
 
     def extra_values(self, kind: str, line: int, count: int) -> None:
