@@ -276,3 +276,16 @@ def test_solidworks_csys_is_the_setup_frame_not_a_transform():
     first = next(ln for ln in TILT.read_text().splitlines() if ln.startswith("GOTO/"))
     np.testing.assert_allclose(p.p[0], [float(v) * 1e-3 for v in first[5:].split(",")[:3]])
     assert "3 not identity" in p.meta["read_report"]["frames"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["map", "--psi-step", "90", "--stride", "10"], ["adapt", "--max-evals", "2"]],
+    ids=["map", "adapt"],
+)
+def test_map_and_adapt_print_the_read_report_as_solve_does(argv, tmp_path, capsys):
+    code = cli.main([*argv, "--robot", "fanuc_m16ib", *APT_FLAGS, "--out", str(tmp_path / "o")])
+    out = capsys.readouterr().out
+    assert code in (0, 5)  # adapt: 5 = no better weights, still a finished run
+    assert out.startswith(f"read {APT} as apt (content): units mm (UNIT/MM at line 2)")
+    assert "arcs: 10 linearised" in out

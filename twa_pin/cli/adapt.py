@@ -51,9 +51,10 @@ def register(subparsers) -> None:
 def _task(args):
     """The :class:`~twa_pin.adapt.task.AdaptTask` of the command line."""
     from ..adapt.task import AdaptTask, subsample
-    from .common import solve_inputs
+    from .common import say_read_summary, solve_inputs
 
     robot, path, q0, overrides = solve_inputs(args)
+    say_read_summary(path)
     turns = args.turns
     if args.scenario:
         from ..scenarios import get_scenario

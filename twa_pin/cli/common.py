@@ -179,6 +179,12 @@ def resolve_tool(text: str, robot_name: str):
     return tool
 
 
+def say_read_summary(path) -> None:
+    """Print the read report's short block (a path file only; scenarios have none)."""
+    for line in path.meta.get("read_summary", []):
+        say(line)
+
+
 def solve_inputs(args):
     """Robot, path, q0 and settings overrides from the common options."""
     from ..model.robot import load_robot

@@ -60,7 +60,7 @@ def cmd_map(args) -> int:
     """Compute the map, draw it with the requested trajectories, write the files."""
     from ..adapt.task import subsample
     from ..rundir import RunDir
-    from .common import Phases, say, solve_inputs
+    from .common import Phases, say, say_read_summary, solve_inputs
 
     if not (math.isfinite(args.psi_step) and 0 < args.psi_step <= 360):
         raise InputError(f"--psi-step: {args.psi_step!r} must be in (0, 360] deg")
@@ -70,6 +70,7 @@ def cmd_map(args) -> int:
     with phases("inputs (scenario/path, robot)"):
         robot, path, q0, overrides = solve_inputs(args)
         path = subsample(path, args.stride)
+    say_read_summary(path)
     cells = len(path) * math.ceil(360.0 / args.psi_step)
     if cells > MAX_CELLS:
         raise InputError(

@@ -21,6 +21,7 @@ from .common import (
     read_extra,
     resolve_start_run,
     say,
+    say_read_summary,
     signal_name,
     solve_inputs,
     write_outputs,
@@ -87,8 +88,7 @@ def cmd_solve(args) -> int:
     phases = Phases(getattr(args, "verbose", False))
     with phases("inputs (scenario/path, robot)"):
         robot, path, q0, overrides = solve_inputs(args)
-    for line in path.meta.get("read_summary", []):
-        say(line)
+    say_read_summary(path)
     speed_limit = None
     if getattr(args, "speed_limit", None) is not None:
         speed_limit = parse_floats(args.speed_limit, "--speed-limit", robot.n)
