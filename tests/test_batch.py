@@ -93,3 +93,27 @@ def test_write_csv(tmp_path):
     assert files[0].name == "batch.csv"
     text = files[0].read_text()
     assert text.splitlines()[0].startswith("job,name,robot,scenario,path,method,status")
+
+
+def test_tool_and_part_frame_as_the_cli_takes_them():
+    """A job's ``tool`` may be a catalogue torch name or pose text with units, and its
+    ``part_frame`` pose text, exactly as ``--tool`` / ``--part-frame`` take them."""
+    import numpy as np
+
+    from twa_pin.batch import _inputs
+    from twa_pin.model.tools import tool_transform
+    from twa_pin.paths.units import parse_pose
+    from twa_pin.scenarios import M710_TORCH_FLIP
+
+    real = "tests/data/real/cam/SlewMachine.apt"
+    base = {"path": real, "robot": "fanuc_m16ib", "part_frame": "900mm -100mm 300mm 0 0 0"}
+    robot, path, _, _ = _inputs(as_job({**base, "tool": "torch22"}, 0))
+    np.testing.assert_allclose(robot.tool, tool_transform("torch22"))
+    np.testing.assert_allclose(path.p[0], [0.9, -0.1 + 0.175, 0.3 + 0.025])  # GOTO/0,175.,25.
+    robot, _, _, _ = _inputs(as_job({**base, "tool": "0 0 150mm 0 0 90deg"}, 0))
+    np.testing.assert_allclose(robot.tool, parse_pose("0 0 0.15 0 0 1.5707963267948966"))
+    m710 = {"scenario": "m710_saddle_weld", "params": SMALL, "tool": "torch22"}
+    robot, _, _, _ = _inputs(as_job(m710, 0))
+    np.testing.assert_allclose(robot.tool, M710_TORCH_FLIP @ tool_transform("torch22"))
+    with pytest.raises(InputError, match="torch"):
+        _inputs(as_job({**base, "tool": "blowtorch"}, 0))

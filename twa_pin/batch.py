@@ -8,10 +8,13 @@ key                 meaning
 ``name``            label of the job's row (default ``job<index>``)
 ``scenario``        a thesis scenario (:data:`twa_pin.scenarios.SCENARIOS`) — or
 ``path``            a tool-path file (CSV ``x,y,z,i,j,k[,t]`` or APT/CL), with optional
-                    ``part_frame`` (``[x, y, z, roll, pitch, yaw]`` [m, rad]) and ``speed`` [m/s]
+                    ``part_frame`` (``[x, y, z, roll, pitch, yaw]`` [m, rad], or text as
+                    ``--part-frame`` takes it: ``"1.1 0 300mm 0 0 90deg"``) and ``speed`` [m/s]
 ``params``          keyword parameters of the scenario generator (``{"samples": 500}``)
 ``robot``           catalogue name or URDF/DH file (default: the scenario's robot)
-``tool``            flange → tool ``[x, y, z, roll, pitch, yaw]`` (default: the scenario's tool)
+``tool``            flange → tool ``[x, y, z, roll, pitch, yaw]`` [m, rad], or text as ``--tool``
+                    takes it: a catalogue torch (``"torch22"``) or ``"0 0 150mm 0 0 90deg"``
+                    (default: the scenario's tool)
 ``method``          line-9 method (default ``twa``)
 ``w``, ``k``        joint-limit / singularity weights, scalar or ``(n,)`` (default: the
                     scenario's ``w``, ``k`` and ``q_ref``, as ``twa-pin solve`` applies them)
@@ -67,10 +70,10 @@ class Job:
     scenario: str | None = None
     params: dict = field(default_factory=dict)
     path: str | None = None
-    part_frame: list | None = None
+    part_frame: list | str | None = None
     speed: float | None = None
     robot: str | None = None
-    tool: list | None = None
+    tool: list | str | None = None
     method: str = "twa"
     w: Any = None
     k: Any = None
@@ -147,6 +150,8 @@ def _check_types(job: Job, index: int) -> None:
             raise InputError(f"job {index}: key {key!r} must be a string, got {type(v).__name__}")
     for key in ("part_frame", "tool", "q0"):
         v = getattr(job, key)
+        if isinstance(v, str) and key != "q0":
+            continue  # pose text or a tool name: parsed with the job (_job_inputs)
         if v is not None and not (isinstance(v, list | tuple | np.ndarray) and all(
             _is_number(x) for x in np.asarray(v, dtype=object).ravel()
         )):  # fmt: skip
@@ -201,6 +206,7 @@ def run_job(job: Job | Mapping, index: int = 0) -> dict:
 def _inputs(job: Job):
     """Robot, path, q0 and the follow_path overrides of a checked job."""
     from .model.robot import load_robot
+    from .paths.units import parse_pose
 
     scenario = None
     if job.scenario is not None:
@@ -213,12 +219,19 @@ def _inputs(job: Job):
         from .paths.pathio import load_path
 
         part = None
-        if job.part_frame is not None:
+        if isinstance(job.part_frame, str):
+            part = parse_pose(job.part_frame, "part_frame")
+        elif job.part_frame is not None:
             part = parse_xyzrpy(" ".join(str(float(v)) for v in job.part_frame))
         path = load_path(job.path, part_frame=part, speed=job.speed)
     robot_name = job.robot or scenario.robot
     tool = job.tool if job.tool is not None else (scenario.tool if scenario else None)
-    if tool is not None and not isinstance(tool, np.ndarray):
+    if isinstance(tool, str):  # as --tool: a catalogue torch, else pose text with units
+        from .scenarios import named_tool
+
+        named = named_tool(tool, robot_name)
+        tool = parse_pose(tool, "tool") if named is None else named
+    elif tool is not None and not isinstance(tool, np.ndarray):
         tool = np.asarray(tool, dtype=float)
     robot = load_robot(robot_name, tool=tool)
     overrides = dict(job.settings)

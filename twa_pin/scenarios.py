@@ -50,6 +50,7 @@ __all__ = [
     "SCENARIOS",
     "Scenario",
     "get_scenario",
+    "named_tool",
     "m16_sphere_milling",
     "m16_tilted_tool",
     "m710_rectangle_perp",
@@ -107,6 +108,29 @@ SADDLE_UNCALIBRATED = {
 #: while flange z = +x₀); a torch mounted on the flange face leaves it along −(flange z).
 #: Every M-710 tool is this flip followed by the tool's own geometry.
 M710_TORCH_FLIP = transform(rot_x(math.pi), [0.0, 0.0, 0.0])
+
+
+def named_tool(text: str, robot_name: str) -> np.ndarray | None:
+    """A catalogue torch by name (``torch22``, ``torch45``: :mod:`twa_pin.model.tools`) as the
+    flange → tool ``(4, 4)`` transform, or ``None`` when ``text`` is not a name (numbers).
+
+    A catalogue torch is given for a flange whose z axis points out of the wrist; on the
+    M-710iC/50 (Table 3.5's α₆ = 180° points it back in) :data:`M710_TORCH_FLIP` is composed
+    first, as its scenarios do. One rule for ``--tool`` and for batch jobs' ``tool``.
+
+    Raises:
+        InputError: a word that is no catalogue name (the message lists the catalogue).
+    """
+    from .model.tools import TOOLS, tool_transform
+
+    name = text.strip()
+    if name not in TOOLS:
+        if name and name[0].isalpha():
+            tool_transform(name)  # raises InputError listing the catalogue
+        return None
+    tool = tool_transform(name)
+    return M710_TORCH_FLIP @ tool if str(robot_name) == "fanuc_m710ic50" else tool
+
 
 _M710_FLIP_NOTE = (
     "Tool direction: Table 3.5 is kept exactly as printed, but its alpha6 = 180 deg makes the "

@@ -157,26 +157,13 @@ def check_robot_for_task(robot) -> None:
 
 
 def resolve_tool(text: str, robot_name: str):
-    """``--tool``: a catalogue name (``torch22``, ``torch45``: :mod:`twa_pin.model.tools`) as a
-    ``(4, 4)`` transform, or the text as given (numbers, parsed by :func:`tool_arg`).
+    """``--tool``: a catalogue name as a ``(4, 4)`` transform
+    (:func:`twa_pin.scenarios.named_tool`), or the text as given (numbers, parsed by
+    :func:`tool_arg`)."""
+    from ..scenarios import named_tool
 
-    A catalogue torch is given for a flange whose z axis points out of the wrist; on the
-    M-710iC/50 (Table 3.5's α₆ = 180° points it back in) the flip
-    :data:`twa_pin.scenarios.M710_TORCH_FLIP` is composed first, as its scenarios do.
-    """
-    from ..model.tools import TOOLS, tool_transform
-
-    name = text.strip()
-    if name not in TOOLS:
-        if name and name[0].isalpha():
-            tool_transform(name)  # raises InputError listing the catalogue
-        return text
-    tool = tool_transform(name)
-    if str(robot_name) == "fanuc_m710ic50":
-        from ..scenarios import M710_TORCH_FLIP
-
-        tool = M710_TORCH_FLIP @ tool
-    return tool
+    tool = named_tool(text, robot_name)
+    return text if tool is None else tool
 
 
 def say_read_summary(path) -> None:
