@@ -172,3 +172,28 @@ def test_abb_offs_and_reltool_with_numbers():
     np.testing.assert_allclose(p.p * 1e3, [[100, 0, 500], [110, 0, 480], [100, 0, 470]], atol=1e-9)
     (u,) = p.meta["read_report"]["unsupported"]
     assert u["line"] == 7 and "Offs(p1, …): offsets are RAPID expressions" in u["why"]
+
+
+def test_kuka_time_block_and_joint_positions_are_reported_not_dropped(tmp_path):
+    src = (
+        "DEF job( )\n  $VEL.CP = 0.05\n  SPTP XHOME\n  SPLINE\n    TIME_BLOCK START\n"
+        "    SLIN XP1\n    TIME_BLOCK PART = 40.0\n    SLIN XP2\n    TIME_BLOCK PART = 60.0\n"
+        "    TIME_BLOCK END = 2.0\n  ENDSPLINE\nEND\n"
+    )
+    dat = (
+        "DEFDAT job\nDECL E6AXIS XHOME={A1 0,A2 -90,A3 90,A4 0,A5 0,A6 0}\n"
+        "DECL E6POS XP1={X 900,Y 0,Z 500,A 0,B 90,C 0}\n"
+        "DECL E6POS XP2={X 900,Y 100,Z 500,A 0,B 90,C 0}\nENDDAT\n"
+    )
+    (tmp_path / "job.src").write_text(src)
+    (tmp_path / "job.dat").write_text(dat)
+    rep = load_path(tmp_path / "job.src").meta["read_report"]
+    assert rep["records"]["TIME_BLOCK"]["count"] == 4
+    lines = {u["record"]: (u["line"], u["why"]) for u in rep["unsupported"]}
+    assert lines["TIME_BLOCK"][0] == 5 and "not applied" in lines["TIME_BLOCK"][1]
+    assert lines["SPTP"] == (3, "E6AXIS XHOME is a joint position: not converted")
+    # a program of joint positions only (as twa-pin export writes KRL) says why it has no point
+    (tmp_path / "joints.src").write_text("DEF joints( )\n  SPTP XHOME\nEND\n")
+    (tmp_path / "joints.dat").write_text(dat.split("DECL E6POS")[0] + "ENDDAT\n")
+    with pytest.raises(PathFileError, match="1 E6AXIS/AXIS joint positions"):
+        load_path(tmp_path / "joints.src")

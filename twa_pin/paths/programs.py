@@ -411,6 +411,8 @@ _KUKA_MOVE = re.compile(
 )
 _KUKA_FIELD = re.compile(r"\b([XYZABC])\s+(" + _NUM + ")", re.I)
 _KUKA_VEL = re.compile(r"\$VEL\.CP\s*=\s*(" + _NUM + ")", re.I)
+_KUKA_AXIS_DECL = re.compile(r"\b(?:DECL\s+)?(E6AXIS|AXIS)\s+(\w+)\s*=\s*\{", re.I)
+_KUKA_TIME_BLOCK = re.compile(r"^\s*TIME_BLOCK\s+(START|PART|END)\b", re.I)
 
 
 def _kuka_pose(body: str, source: str, line: int):
@@ -441,9 +443,26 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
             decls[m.group(2).upper()] = (line, m.group(3))
             if where == "":
                 rep.record(m.group(1).upper(), line)
+    joint_decls = {
+        m.group(2).upper(): m.group(1).upper()
+        for body_text in (companion or "", text)
+        for m in _KUKA_AXIS_DECL.finditer(body_text)
+    }
     feed = None
     for i, raw in enumerate(text.splitlines(), start=1):
         s = raw.split(";", 1)[0]
+        tb = _KUKA_TIME_BLOCK.match(s)
+        if tb:
+            rep.record("TIME_BLOCK", i)
+            if tb.group(1).upper() == "START":
+                rep.unsupported_record(
+                    "TIME_BLOCK",
+                    i,
+                    "spline time block: its time shares are not applied (moves timed by "
+                    "$VEL.CP, else --speed)",
+                    counted=True,
+                )
+            continue
         v = _KUKA_VEL.search(s)
         if v:
             feed = number(v.group(1), source, i, "$VEL.CP")
@@ -467,9 +486,13 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
                 if key not in decls and "X" + key in decls:
                     key = "X" + key
                 if key not in decls:
-                    rep.unsupported_record(
-                        kind, i, f"position {ref} not declared in the file(s)", counted=True
+                    jkey = key if key in joint_decls else "X" + key
+                    why = (
+                        f"{joint_decls[jkey]} {ref} is a joint position: not converted"
+                        if jkey in joint_decls
+                        else f"position {ref} not declared in the file(s)"
                     )
+                    rep.unsupported_record(kind, i, why, counted=True)
                     continue
                 p, rot = _kuka_pose(decls[key][1], source, i)
             _add(pts, i, p, rot, feed, "air" if kind.endswith("PTP") else "process", 0)
@@ -480,6 +503,11 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
         if pts.p:
             rep.note("no LIN/PTP motion read: the declared positions are used in order")
     if not pts.p:
-        raise PathFileError(source, None, "no E6POS/POS/FRAME position: no path points")
+        extra = (
+            f" ({len(joint_decls)} E6AXIS/AXIS joint positions, which are not converted)"
+            if joint_decls
+            else ""
+        )
+        raise PathFileError(source, None, f"no E6POS/POS/FRAME position{extra}: no path points")
     rep.frames = "BASE and TOOL on the controller → --part-frame / --tool"
     return pts
