@@ -451,6 +451,13 @@ def main(argv=None) -> int:
     import bench_clearance
 
     out["clearance_us"] = bench_clearance.main(["--repeat", str(repeat)])
+    # ---- reading a large CSV path (benchmarks/bench_csvread.py, issue 14)
+    print("\n== load_path of a plain CSV: numpy fast reader vs line reader (issue 14) ==")
+    import bench_csvread
+
+    out["csv_read"] = bench_csvread.measure(100_000 if args.quick else 1_000_000, repeat=2)
+    for row in out["csv_read"]:
+        print(f"  {row['reader']:>18}: {row['rows']} rows ({row['MB']:.1f} MB) {row['s']:.2f} s")
     print("\n== targets (ratios measured in this run) ==")
     lines = target_lines(ratios, best_twa_key) + user_target_lines(
         out["user"], out.get("numba_startup_s")
