@@ -108,6 +108,7 @@ BAD = [
     ("1,2,3,0,0,1\n4,5,,0,0,1\n", "empty value"),
     ("1,2,3,0,0,1\n4,5,6,0,0,0\n", "is zero"),
     ("1,2,3,0,0,1\n4,5,nan,0,0,1\n", "not finite"),
+    ("1,2,3,0,0,1\n4,5,6,1e200,0,0\n", "too large to normalise"),
     ("1,2,3,0,0,1\n4,5,6,0,0,1,7\n", "7 columns, expected 6"),
     ("1,2,3,0,0,1,2\n4,5,6,0,0,1,1\n", "does not increase"),
     ("1,2,3\n", "3 columns; expected 6"),
@@ -140,7 +141,6 @@ def test_files_beyond_the_plain_form_take_the_line_reader():
         r.replace(",", ";"),  # another separator
         r.replace(",", " "),
         r.replace("\n", "\x0c\n", 1),  # a line break only str.splitlines() sees
-        r + "1,2,3,1e200,0,0\n",  # an axis whose squares overflow (the line reader's hypot)
     ):
         pts = ReadPoints(source="f.csv", report=ReadReport(source="f.csv"))
         assert csvpath._read_csv_fast(text, pts, "mm") is False

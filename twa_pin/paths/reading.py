@@ -87,14 +87,16 @@ def number(tok: str, source: str, line: int, name: str) -> float:
 
 
 def unit_axis(vals, source: str, line: int, what: str = "i,j,k") -> tuple[float, float, float]:
-    """``vals[:3]`` normalised; a zero vector is a :class:`PathFileError`.
+    """``vals[:3]`` normalised; a zero vector, or one whose squares overflow (components
+    beyond ~1e154), is a :class:`PathFileError`.
 
-    The norm is ``sqrt(a² + b² + c²)`` (the CSV fast reader computes the same, same rounding);
-    ``math.hypot`` where the squares overflow (components beyond ~1e154)."""
+    The norm is ``sqrt(a² + b² + c²)``; the CSV fast reader computes the same, same rounding."""
     try:
         n = math.sqrt(vals[0] ** 2 + vals[1] ** 2 + vals[2] ** 2)
     except OverflowError:
-        n = math.hypot(vals[0], vals[1], vals[2])
+        raise PathFileError(
+            source, line, f"direction {list(vals[:3])} is too large to normalise", field=what
+        ) from None
     if not math.isfinite(n) or n < 1e-12:
         raise PathFileError(
             source, line, f"direction {list(vals[:3])} is zero: cannot normalise", field=what
