@@ -93,7 +93,7 @@ def read_csv(
 
 # Line breaks str.splitlines() honours besides "\n" (and "\r\n"): with one of them in the
 # body the fast reader's line numbers would differ from the line reader's.
-_ODD_BREAKS = re.compile("[\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]")
+_ODD_BREAKS = "\r\v\f\x1c\x1d\x1e\x85\u2028\u2029"
 
 
 def _read_csv_fast(text: str, pts: ReadPoints, units: str | None) -> bool:
@@ -142,7 +142,7 @@ def _read_csv_fast(text: str, pts: ReadPoints, units: str | None) -> bool:
     body = body.rstrip()  # trailing blank lines hold no data and shift no line number
     if "\r" in body:
         body = body.replace("\r\n", "\n")
-    if not body or "#" in body or _ODD_BREAKS.search(body):
+    if not body or "#" in body or any(c in body for c in _ODD_BREAKS):
         return False
     rows = body.count("\n") + 1
     if rows > pts.max_points:

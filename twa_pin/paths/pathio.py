@@ -428,13 +428,13 @@ def _build_checked(pts: ReadPoints, source: str, speed, skip_rapid: bool) -> Too
     lines_all = np.asarray(pts.lines, dtype=int)
     _check_magnitudes(p_all, lines_all, source, rep.units)
     motion_all = np.asarray(pts.motion, dtype=str)
-    idx = np.arange(len(p_all))
+    idx = slice(None)  # every point (no copy)
     if skip_rapid:
         keep = motion_all == "process"
         if not keep.any():
             raise PathFileError(source, None, "--skip-rapid leaves no process point")
         rep.note(f"--skip-rapid: {int((~keep).sum())} rapid/air points dropped")
-        idx = idx[keep]
+        idx = np.flatnonzero(keep)
     p, e = p_all[idx], np.asarray(pts.e, dtype=float).reshape(-1, 3)[idx]
     x = None if pts.x is None else np.asarray(pts.x, dtype=float)[idx]
     motion = motion_all[idx]
