@@ -209,3 +209,100 @@ def test_first_point_out_of_reach_is_unreachable_point():
     with pytest.raises(UnreachablePoint) as info:
         plan_global(robot, far)
     assert info.value.index == 0 and "no IK solution" in str(info.value)
+
+
+def structured_ladder(rng, layers=30, families=5, samples=24, n=6):
+    """A ladder shaped like the ψ ladder: families of rungs that move smoothly with the
+    layer and with a spin sample (joint 6 follows it), some rungs forbidden."""
+    base = rng.uniform(-3.0, 3.0, (families, n))
+    drift = rng.uniform(-0.05, 0.05, (families, n))
+    psi = np.linspace(0.0, 2 * np.pi, samples, endpoint=False)
+    q, pen = [], []
+    for k in range(layers):
+        rows = base[:, None, :] + k * drift[:, None, :] + 0.02 * rng.standard_normal((1, 1, n))
+        rows = np.repeat(rows, samples, axis=1)
+        rows[:, :, 5] += psi[None, :]
+        rows[:, :, 3] += 0.1 * np.sin(psi + k / 7)[None, :]
+        rows = rows.reshape(-1, n)
+        keep = rng.random(len(rows)) > 0.1
+        q.append(rows[keep])
+        p = rng.uniform(0.0, 0.01, keep.sum())
+        p[rng.random(keep.sum()) < 0.05] = np.inf
+        pen.append(p)
+    return q, pen
+
+
+@pytest.mark.parametrize("norm", ["squared", "max"])
+def test_backends_equal_the_reference_bit_for_bit(norm, rng):
+    pytest.importorskip("numba")
+    for trial in range(4):
+        q, pen = structured_ladder(rng)
+        n = q[0].shape[1]
+        bound = rng.uniform(0.2, 0.6, (len(q) - 1, n))
+        bound[:, int(rng.integers(0, 5))] = np.inf if trial == 3 else 0.4
+        w = rng.uniform(0.5, 2.0, n)
+        ref = ladder_search_reference(q, pen, bound, weights=w, norm=norm)
+        fast = ladder_search(q, pen, bound, weights=w, norm=norm, backend="numba")
+        assert fast.cost == ref.cost  # same sums in the same order: bit for bit
+        np.testing.assert_array_equal(fast.index, ref.index)
+        slow = ladder_search(q, pen, bound, weights=w, norm=norm, backend="numpy", chunk=5)
+        assert slow.cost == pytest.approx(ref.cost, rel=1e-12)
+
+
+def test_numba_backend_on_unbounded_and_one_bound_ladders(rng):
+    pytest.importorskip("numba")
+    for bound in (None, np.array([0.5, np.inf, np.inf]), np.array([np.inf, 0.0, 0.7])):
+        q, pen = random_ladder(rng, layers=6, n=3, max_rungs=30, spread=1.0)
+        if bound is not None and bound[1] == 0.0:
+            for x in q:
+                x[:, 1] = 0.25  # a zero bound: only equal values connect
+        try:
+            ref = ladder_search_reference(q, pen, bound)
+        except UnreachablePoint as exc:
+            with pytest.raises(UnreachablePoint) as info:
+                ladder_search(q, pen, bound, backend="numba")
+            assert info.value.index == exc.index
+            continue
+        fast = ladder_search(q, pen, bound, backend="numba")
+        assert fast.cost == ref.cost
+        np.testing.assert_array_equal(fast.index, ref.index)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_streamed_search_equals_one_call(backend, rng):
+    if backend == "numba":
+        pytest.importorskip("numba")
+    from twa_pin.planning.planner import LadderDP
+
+    q, pen = structured_ladder(rng, layers=25)
+    bound = np.full((24, 6), 0.4)
+    whole = ladder_search(q, pen, bound, backend=backend)
+    dp = LadderDP(6, np.ones(6), "squared", backend=backend)
+    for lo, hi in ((0, 1), (1, 9), (9, 10), (10, 25)):
+        sizes = [len(x) for x in q[lo:hi]]
+        dp.feed(
+            np.vstack(q[lo:hi]),
+            np.concatenate(pen[lo:hi]),
+            np.r_[0, np.cumsum(sizes)],
+            bound[max(lo - 1, 0) : hi - 1],
+        )
+    index, cost = dp.finish()
+    assert cost == whole.cost
+    np.testing.assert_array_equal(index, whole.index)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_backends_report_the_same_unreachable_layer(backend):
+    if backend == "numba":
+        pytest.importorskip("numba")
+    q = [np.zeros((2, 1)), np.zeros((2, 1)), np.ones((1, 1)), np.zeros((0, 1))]
+    pen = [np.zeros(2), np.zeros(2), np.zeros(1), np.zeros(0)]
+    with pytest.raises(UnreachablePoint) as info:
+        ladder_search(q, pen, [0.5], backend=backend)
+    assert info.value.index == 2 and "speed limits" in str(info.value)
+    pen[2] = np.array([np.inf])
+    with pytest.raises(UnreachablePoint) as info:
+        ladder_search(q, pen, [2.0], backend=backend)
+    assert info.value.index == 2 and "no IK solution" in str(info.value)
+    with pytest.raises(InputError):
+        ladder_search(q, pen, backend="fortran")

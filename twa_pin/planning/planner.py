@@ -16,10 +16,13 @@ its cost is::
 with ω = ω_ps (eq. 4.6) or ω_cond (eq. 4.5) of the TCP Jacobian, subject to the joint-speed
 limits ``|Δq_i| ≤ v_max_i · Δt_k``. The first rung is free (the planner picks its own start
 posture, SPEC §5). :func:`ladder_search` finds the optimum exactly by dynamic programming,
-keeping only node arrays and one back-pointer per node (memory ``O(points × rungs)``), and
-doing the layer-to-layer minimum by numpy broadcasting over chunks of nearby rungs, each
-against the previous rungs inside its bounding box grown by the step bounds (exact: the
-others violate a speed limit). :func:`ladder_search_reference` is the plain per-edge version.
+keeping only the last layer and one int32 back-pointer per node (:class:`LadderDP`, which can
+be fed the ladder piece by piece). The layer-to-layer minimum is compiled when numba is
+installed (:mod:`twa_pin.planning.ladder_kernel`: a grid index on the two most selective
+joints, exact, equal to the reference bit for bit); otherwise numpy broadcasting over chunks
+of nearby rungs, each against the previous rungs inside its bounding box grown by the step
+bounds (exact: the others violate a speed limit). :func:`ladder_search_reference` is the
+plain per-edge version, a correctness oracle.
 
 Arms without a closed form (UR5, Panda, any URDF) get their rungs from :func:`numeric_ik`,
 seeded by the previous point's solutions of the same ψ sample: correct but much slower, and
@@ -275,6 +278,9 @@ def _unreachable(k: int, why: str) -> UnreachablePoint:
     return UnreachablePoint(k, math.inf, f"path point {k}: {why}")
 
 
+BACKENDS = ("numpy", "numba")
+
+
 def ladder_search(
     q_layers: list[np.ndarray],
     penalties: list[np.ndarray],
@@ -283,8 +289,9 @@ def ladder_search(
     weights: ArrayLike | None = None,
     norm: str = "squared",
     chunk: int = 16,
+    backend: str | None = None,
 ) -> LadderSolution:
-    """Exact dynamic programming over a ladder graph, vectorised (see the module docstring).
+    """Exact dynamic programming over a ladder graph (see the module docstring).
 
     Edge cost between rungs ``a`` (layer k) and ``b`` (layer k+1) with ``Δ = q_b − q_a``:
     ``Σ_i w_i Δ_i²`` (``norm="squared"``) or ``max_i w_i |Δ_i|`` (``"max"``); the edge exists
@@ -297,7 +304,12 @@ def ladder_search(
         dq_max: joint-step bounds, shape ``(n,)`` or ``(N−1, n)`` [rad]; ``None``: no bound.
         weights: joint weights ``w``, shape ``(n,)`` (default ones).
         norm: ``"squared"`` or ``"max"``.
-        chunk: rungs of layer k+1 handled per broadcast (memory ``chunk × window × 8`` bytes).
+        chunk: rungs of layer k+1 per broadcast of the numpy backend (memory
+            ``chunk × window × 8`` bytes).
+        backend: ``"numba"`` (the compiled layer steps of
+            :mod:`twa_pin.planning.ladder_kernel`, equal to the reference bit for bit),
+            ``"numpy"`` (chunked broadcasting, :func:`_layer_step`) or ``None`` (numba when
+            installed).
 
     Returns:
         :class:`LadderSolution`.
@@ -309,29 +321,141 @@ def ladder_search(
     if norm not in NORMS:
         raise InputError(f"norm {norm!r}; known: {', '.join(NORMS)}")
     n, bound, w = _check_ladder(q_layers, penalties, dq_max, weights)
-    cost = np.asarray(penalties[0], dtype=float).copy()
-    backs: list[np.ndarray] = []
-    for k in range(len(q_layers)):
-        if len(q_layers[k]) == 0 or not np.any(np.isfinite(penalties[k])):
-            raise _unreachable(k, "no IK solution within the joint limits at any ψ sample")
-        if k == 0:
-            continue
-        step, back = _layer_step(
-            np.asarray(q_layers[k - 1], float),
-            cost,
-            np.asarray(q_layers[k], float),
-            bound[k - 1],
-            w,
-            norm,
-            chunk,
-        )
-        cost = step + np.asarray(penalties[k], dtype=float)
-        if not np.any(np.isfinite(cost)):
-            raise _unreachable(
-                k, "no rung reachable from the previous point within the speed limits"
+    search = LadderDP(n, w, norm, chunk=chunk, backend=backend)
+    q_layers = [np.asarray(x, dtype=float).reshape(len(x), n) for x in q_layers]
+    penalties = [np.asarray(x, dtype=float).reshape(-1) for x in penalties]
+    for k, (qk, pk) in enumerate(zip(q_layers, penalties, strict=True)):
+        if len(qk) != len(pk):
+            raise InputError(f"layer {k}: {len(qk)} rungs but {len(pk)} penalties")
+    offsets = np.r_[0, np.cumsum([len(x) for x in q_layers])]
+    search.feed(_stacked(q_layers), _stacked(penalties), offsets, bound)
+    index, cost = search.finish()
+    return LadderSolution(index, cost, len(q_layers))
+
+
+def _stacked(parts: list[np.ndarray]) -> np.ndarray:
+    """``np.concatenate(parts)``, without the copy when the parts are consecutive slices of
+    one C-contiguous array (a :class:`Ladder`'s layers are: :func:`build_ladder` splits)."""
+    base = parts[0].base if parts[0].base is not None else parts[0]
+    if isinstance(base, np.ndarray) and base.flags.c_contiguous and base.dtype == np.float64:
+        start = parts[0].__array_interface__["data"][0]
+        origin = base.__array_interface__["data"][0]
+        total = sum(p.size for p in parts)
+        at = start
+        consecutive = True
+        for p in parts:
+            if not (p.flags.c_contiguous and (p.base is base or p is base)) or (
+                p.size and p.__array_interface__["data"][0] != at
+            ):
+                consecutive = False
+                break
+            at += p.nbytes
+        skip = (start - origin) // base.itemsize
+        if consecutive and skip + total <= base.size:
+            flat = base.reshape(-1)[skip : skip + total]
+            return flat.reshape((-1,) + parts[0].shape[1:])
+    return np.concatenate(parts)
+
+
+class LadderDP:
+    """The ladder's dynamic programme fed layers in runs (streaming, see :func:`ladder_search`).
+
+    Keeps only the last layer's rungs and costs and one int32 back pointer per rung, so a
+    caller can build the ladder piece by piece and drop each piece once fed.
+
+    Args:
+        n: joints. ``w (n,)``: joint weights. ``norm``: ``"squared"`` or ``"max"``.
+        chunk, backend: as in :func:`ladder_search`.
+    """
+
+    def __init__(self, n, w, norm, *, chunk=16, backend=None):
+        from .ladder_kernel import numba_available
+
+        if backend is None:
+            backend = "numba" if numba_available() else "numpy"
+        if backend not in BACKENDS:
+            raise InputError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
+        self.n, self.w, self.norm, self.chunk, self.backend = n, w, norm, chunk, backend
+        self.layers = 0
+        self.prev_q = None
+        self.cost = None
+        self.backs: list[np.ndarray] = []  # per run of layers, flat int32
+        self.run_offsets: list[np.ndarray] = []
+
+    def feed(self, q, pen, offsets, bounds) -> None:
+        """Add layers: rungs ``q (M, n)``, node costs ``pen (M,)``, layer ``l`` = rows
+        ``offsets[l]:offsets[l+1]``, and ``bounds`` the step bounds into each layer but the
+        ladder's first, ``(L, n)`` (``(L−1, n)`` on the first call).
+
+        Raises:
+            UnreachablePoint: as :func:`ladder_search` (``index`` counts from the ladder's
+                first layer).
+        """
+        offsets = np.asarray(offsets, dtype=np.int64)
+        sizes = np.diff(offsets)
+        # layers without a usable rung (none, or every penalty inf): the search stops there
+        finite = np.r_[0, np.cumsum(np.isfinite(pen))]
+        empty = np.flatnonzero(finite[offsets[1:]] == finite[offsets[:-1]])
+        self._first_empty = self.layers + int(empty[0]) if empty.size else None
+        if self.layers == 0:
+            if self._first_empty == 0:
+                raise _unreachable(0, "no IK solution within the joint limits at any ψ sample")
+            self.prev_q = np.asarray(q[: offsets[1]], dtype=float)
+            self.cost = np.asarray(pen[: offsets[1]], dtype=float).copy()
+            self.layers = 1
+            q, pen, offsets = q[offsets[1] :], pen[offsets[1] :], offsets[1:] - offsets[1]
+            sizes = sizes[1:]
+        if not len(sizes):
+            return
+        bounds = np.broadcast_to(np.asarray(bounds, dtype=float), (len(sizes), self.n))
+        if self.backend == "numba":
+            from .ladder_kernel import search_layers
+
+            cost, back, fail = search_layers(
+                self.prev_q, self.cost, q, pen, offsets, bounds, self.w, self.norm == "squared"
             )
-        backs.append(back)
-    return LadderSolution(_backtrack(cost, backs), float(np.min(cost)), len(q_layers))
+        else:
+            cost, back, fail = self._numpy_layers(q, pen, offsets, bounds)
+        if fail >= 0:
+            k = self.layers + fail
+            if self._first_empty is not None and self._first_empty <= k:
+                raise _unreachable(
+                    self._first_empty, "no IK solution within the joint limits at any ψ sample"
+                )
+            raise _unreachable(k, NO_TRANSITION)
+        self.backs.append(back)
+        self.run_offsets.append(offsets)
+        self.layers += len(sizes)
+        self.prev_q = np.array(q[offsets[-2] :], dtype=float)
+        self.cost = cost[offsets[-2] :].copy()
+
+    def _numpy_layers(self, q, pen, offsets, bounds):
+        cost = np.empty(len(q))
+        back = np.empty(len(q), dtype=np.int32)
+        prev_q, prev_cost = self.prev_q, self.cost
+        for li in range(len(offsets) - 1):
+            lo, hi = offsets[li], offsets[li + 1]
+            nxt = np.asarray(q[lo:hi], dtype=float)
+            step, bk = _layer_step(
+                prev_q, prev_cost, nxt, bounds[li], self.w, self.norm, self.chunk
+            )
+            cost[lo:hi] = step + pen[lo:hi]
+            back[lo:hi] = bk
+            if not np.any(np.isfinite(cost[lo:hi])):
+                return cost, back, li
+            prev_q, prev_cost = nxt, cost[lo:hi]
+        return cost, back, -1
+
+    def finish(self) -> tuple[np.ndarray, float]:
+        """``(index (N,), cost)``: the chosen rung of every layer and the optimal cost."""
+        idx = np.empty(self.layers, dtype=int)
+        idx[-1] = int(np.argmin(self.cost))
+        k = self.layers - 1
+        for back, offsets in zip(reversed(self.backs), reversed(self.run_offsets), strict=True):
+            for li in range(len(offsets) - 2, -1, -1):
+                idx[k - 1] = back[offsets[li] + idx[k]]
+                k -= 1
+        return idx, float(np.min(self.cost))
 
 
 def _backtrack(cost: np.ndarray, backs: list[np.ndarray]) -> np.ndarray:

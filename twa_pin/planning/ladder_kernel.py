@@ -1,0 +1,255 @@
+"""Compiled layer steps of the ladder search (:func:`twa_pin.planning.planner.ladder_search`).
+
+The dynamic programme over a ladder (layers of rungs ``q (K_k, n)``, node costs, joint-step
+bounds ``|Δq_i| ≤ dq_max[k, i]``) is, per layer,
+``cost_b = pen_b + min_a (cost_a + edge(a, b))`` over the previous rungs ``a`` within the bounds.
+This module does whole runs of layers in one compiled call (numba; no Python per layer), with
+an index on the previous layer that exploits the ladder's structure:
+
+* the two most selective joints ``ja``, ``jb`` (largest spread over step bound — on a Pieper
+  arm joints 6 and 4: joint 6 follows ψ, joint 4 separates the wrist branches and their 2π
+  copies) are chosen per layer;
+* the previous layer's live rungs are bucketed in cells of width ``dq_max[ja]`` on ``ja`` and
+  sorted on ``jb`` inside each cell (a stable counting sort: exact ordering), stored as
+  structure-of-arrays in check order;
+* a rung ``b`` visits the (two or three) cells its bound on ``ja`` overlaps and, in each, the
+  binary-searched window of its bound on ``jb``; candidates whose cost alone is not below the
+  best so far are skipped before any joint is read, the rest are tested joint by joint (most
+  selective first, early exit) and costed in the natural joint order.
+
+The pruning is exact: the windows are widened by a relative 1e-9 before the exact test
+``|q_b,i − q_a,i| ≤ dq_max_i`` (the same floating-point expression as the reference), edge
+costs are summed in the same order as :func:`twa_pin.planning.planner.ladder_search_reference`
+and ties go to the lowest previous index, so the result equals the reference's bit for bit.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+_KERNEL: dict = {}
+prange = range  # numba.prange once compiled (see kernel())
+
+
+def numba_available() -> bool:
+    """Whether numba can be used (installed, and ``TWA_PIN_NUMBA`` is not ``0``)."""
+    if os.environ.get("TWA_PIN_NUMBA", "1") == "0":
+        return False
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def kernel(parallel: bool = False):
+    """The compiled chunk search (compiled once, cached on disk by numba); ``parallel``:
+    the rungs of a layer split over numba's threads (``prange``)."""
+    if parallel not in _KERNEL:
+        import numba
+
+        jit = numba.njit(cache=True, nogil=True)
+        g = globals()
+        if not hasattr(g["_cell_range"], "py_func"):
+            g["_cell_range"] = jit(_cell_range)
+        g["prange"] = numba.prange
+        _KERNEL[parallel] = numba.njit(cache=True, nogil=True, parallel=parallel)(_search_layers)
+    return _KERNEL[parallel]
+
+
+def search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, parallel=False):
+    """Run the DP over the layers of ``q`` (compiled); see :func:`_search_layers`."""
+    back = np.empty(len(q), dtype=np.int32)
+    cost = np.empty(len(q))
+    fail = kernel(parallel)(
+        _c(prev_q, np.float64),
+        _c(prev_cost, np.float64),
+        _c(q, np.float64),
+        _c(pen, np.float64),
+        _c(offsets, np.int64),
+        _c(bounds, np.float64),
+        _c(w, np.float64),
+        bool(squared),
+        cost,
+        back,
+    )
+    return cost, back, int(fail)
+
+
+def _c(x, dtype):
+    """C-contiguous, writable (one compiled signature: numba types read-only arrays apart)."""
+    return np.require(x, dtype=dtype, requirements=["C", "W"])
+
+
+def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost, back):
+    """DP over layers ``l = 0 … L−1`` of ``q``, starting from a previous layer.
+
+    Args:
+        prev_q: the layer before the first one, ``(K0, n)``; ``prev_cost (K0,)`` its costs.
+        q: the rungs of ``L`` layers stacked, ``(M, n)``; layer ``l`` is rows
+            ``offsets[l]:offsets[l+1]``; ``pen (M,)`` their node costs.
+        bounds: step bounds into each layer, ``(L, n)`` (``inf``: none).
+        w: joint weights ``(n,)``; ``squared``: ``Σ w d²`` else ``max w |d|``.
+        cost: out, ``(M,)``, the DP cost of every rung (``inf``: unreachable).
+        back: out, ``(M,)`` int32, best previous rung (row of the previous layer), ``-1``.
+
+    Returns:
+        ``-1``, or the first layer ``l`` none of whose rungs is reachable (then the outputs
+        beyond it are not filled).
+    """
+    n = q.shape[1]
+    n_layers = offsets.shape[0] - 1
+    p_q = prev_q
+    p_c = prev_cost
+    for lay in range(n_layers):
+        r0 = offsets[lay]
+        r1 = offsets[lay + 1]
+        bound = bounds[lay]
+        # live previous rungs
+        m_all = p_q.shape[0]
+        live = np.empty(m_all, dtype=np.int64)
+        m = 0
+        for a in range(m_all):
+            if p_c[a] < np.inf:
+                live[m] = a
+                m += 1
+        live = live[:m]
+        # check order: finite bounds by spread / bound (descending), then the others
+        ratio = np.full(n, -1.0)
+        lo_j = np.full(n, np.inf)
+        hi_j = np.full(n, -np.inf)
+        for t in range(m):
+            a = live[t]
+            for i in range(n):
+                v = p_q[a, i]
+                if v < lo_j[i]:
+                    lo_j[i] = v
+                if v > hi_j[i]:
+                    hi_j[i] = v
+        n_fin = 0
+        for i in range(n):
+            if bound[i] < np.inf:
+                n_fin += 1
+                ratio[i] = (hi_j[i] - lo_j[i]) / max(bound[i], 1e-300) if m else 0.0
+        order = np.argsort(-ratio, kind="mergesort")
+        ja = order[0]
+        jb = order[1] if n > 1 else order[0]
+        use_a = n_fin >= 1
+        use_b = n_fin >= 2 and n > 1
+        # a grid of cells: width dq_max on ja, dq_max / SUB_B on jb (capped in number)
+        if use_a and m > 0:
+            w_a = max(bound[ja] / SUB_A, (hi_j[ja] - lo_j[ja]) / (2.0 * m + 1.0), 1e-300)
+            n_a = int((hi_j[ja] - lo_j[ja]) * (1.0 / w_a)) + 1
+        else:
+            w_a = np.inf
+            n_a = 1
+        cap_b = max(1, (8 * m + 64) // n_a)
+        if use_b and m > 0:
+            w_b = max(bound[jb] / SUB_B, (hi_j[jb] - lo_j[jb]) / cap_b, 1e-300)
+            n_b = int((hi_j[jb] - lo_j[jb]) * (1.0 / w_b)) + 1
+        else:
+            w_b = np.inf
+            n_b = 1
+        base_a = lo_j[ja] if use_a else 0.0
+        base_b = lo_j[jb] if use_b else 0.0
+        inv_a = 1.0 / w_a
+        inv_b = 1.0 / w_b
+        key = np.zeros(m, dtype=np.int64)
+        for t in range(m):
+            a = live[t]
+            ka = int((p_q[a, ja] - base_a) * inv_a) if use_a else 0
+            kb = int((p_q[a, jb] - base_b) * inv_b) if use_b else 0
+            key[t] = ka * n_b + kb
+        start = np.zeros(n_a * n_b + 1, dtype=np.int64)
+        for t in range(m):
+            start[key[t] + 1] += 1
+        for c in range(n_a * n_b):
+            start[c + 1] += start[c]
+        fill = start[:-1].copy()
+        s_q = np.empty((n, m))
+        s_c = np.empty(m)
+        s_id = np.empty(m, dtype=np.int64)
+        for t in range(m):
+            dst = fill[key[t]]
+            fill[key[t]] += 1
+            a = live[t]
+            for i in range(n):
+                s_q[i, dst] = p_q[a, order[i]]
+            s_c[dst] = p_c[a]
+            s_id[dst] = a
+        b_ord = np.empty(n)
+        for i in range(n):
+            b_ord[i] = bound[order[i]]
+        xo = np.empty((r1 - r0, n))  # the next rungs' joints in check order
+        for b in range(r0, r1):
+            for i in range(n):
+                xo[b - r0, i] = q[b, order[i]]
+        for b in prange(r0, r1):
+            best = np.inf
+            arg = -1
+            x = xo[b - r0]
+            if pen[b] < np.inf and m > 0:
+                c_lo, c_hi = 0, 0
+                d_lo, d_hi = 0, 0
+                if use_a:
+                    c_lo, c_hi = _cell_range(x[0], bound[ja], base_a, inv_a, n_a)
+                if use_b:
+                    d_lo, d_hi = _cell_range(x[1], bound[jb], base_b, inv_b, n_b)
+                for c in range(c_lo, c_hi + 1):
+                    t0 = start[c * n_b + d_lo]
+                    t1 = start[c * n_b + d_hi + 1]
+                    for t in range(t0, t1):
+                        ca = s_c[t]
+                        if ca > best:
+                            continue  # the cost so far alone is no better
+                        ok = True
+                        for i in range(n):  # most selective joint first
+                            if abs(x[i] - s_q[i, t]) > b_ord[i]:
+                                ok = False
+                                break
+                        if not ok:
+                            continue
+                        a = s_id[t]
+                        e = 0.0  # the reference's sum: natural joint order
+                        if squared:
+                            for i in range(n):
+                                d = abs(q[b, i] - p_q[a, i])
+                                e = e + w[i] * d * d
+                        else:
+                            for i in range(n):
+                                d = abs(q[b, i] - p_q[a, i])
+                                e = max(e, w[i] * d)
+                        tot = ca + e
+                        if tot < best or (tot == best and a < arg):
+                            best = tot
+                            arg = a
+            cost[b] = best + pen[b] if arg >= 0 else np.inf
+            back[b] = arg
+        any_ok = False
+        for b in range(r0, r1):
+            if cost[b] < np.inf:
+                any_ok = True
+                break
+        if not any_ok:
+            return lay
+        p_q = q[r0:r1]
+        p_c = cost[r0:r1]
+    return -1
+
+
+SUB_A = 1.0  # cells per step bound on the most selective joint
+SUB_B = 2.0  # cells per step bound on the second joint (finer: fewer candidates, bigger table)
+
+
+def _cell_range(x, bound, base, inv_width, count):
+    """Cells ``lo … hi`` (``hi < lo``: none) holding every value within ``bound`` of ``x``,
+    widened by a relative 1e-9 (cells of a value ``v``: ``int((v − base) · inv_width)``, which is
+    monotone in ``v`` under rounding, so the range is a superset)."""
+    margin = bound * (1.0 + 1e-9) + 1e-12 * (abs(x) + 1.0)
+    f_lo = (x - margin - base) * inv_width
+    f_hi = (x + margin - base) * inv_width
+    lo = 0 if f_lo < 0.0 else (count if f_lo >= count else int(f_lo))
+    hi = -1 if f_hi < 0.0 else (count - 1 if f_hi >= count else int(f_hi))
+    return lo, hi
