@@ -306,3 +306,22 @@ def test_backends_report_the_same_unreachable_layer(backend):
     assert info.value.index == 2 and "no IK solution" in str(info.value)
     with pytest.raises(InputError):
         ladder_search(q, pen, backend="fortran")
+
+
+def test_streamed_plan_equals_the_whole_ladder_plan(m710, monkeypatch):
+    from twa_pin.planning import planner
+
+    path = tilted_circle(n=40)
+    v_max = np.radians([60.0, 60.0, 60.0, 90.0, 90.0, 120.0])
+    bounds = planner.step_bounds(m710, path, v_max)
+    args = (m710, path, bounds, math.radians(10), None, "squared", 1e-4, "ps", 16)
+    whole = planner._plan_whole(*args, None)
+    monkeypatch.setattr(planner, "PIECE_POSES", 36 * 7)  # pieces of 7 points
+    streamed = planner._plan_streamed(*args)
+    np.testing.assert_array_equal(streamed[0], whole[0])  # q: the same bits
+    np.testing.assert_array_equal(streamed[1], whole[1])  # ψ
+    assert streamed[2] == whole[2]  # cost
+    np.testing.assert_array_equal(streamed[3], whole[3])  # rungs per point
+    plan = plan_global(m710, path, psi_step=math.radians(10), v_max=v_max)
+    np.testing.assert_array_equal(plan.result.q, whole[0])
+    assert plan.stats.nodes == int(whole[3].sum())

@@ -60,18 +60,24 @@ from ..twa.task_error import orientation_error
 __all__ = [
     "GlobalPlan",
     "Ladder",
+    "LadderDP",
+    "LadderPiece",
     "LadderSolution",
     "PlannerStats",
     "build_ladder",
     "ladder_search",
+    "ladder_pieces",
     "ladder_search_reference",
     "plan_global",
     "psi_samples",
+    "rungs_from_sources",
     "target_frames",
 ]
 
 NORMS = ("squared", "max")
 INDICES = ("ps", "cond")
+#: Target frames per piece of the ladder (:func:`ladder_pieces`): ~10 MB of IK temporaries.
+PIECE_POSES = 8192
 NO_TRANSITION = "no rung reachable from the previous point within the speed limits"
 
 
@@ -118,17 +124,112 @@ def psi_samples(psi_step: float) -> np.ndarray:
 def target_frames(path: ToolPath, psi: ArrayLike) -> np.ndarray:
     """Target TCP poses ``[R_path(k)·Rz(ψ_s), p(k)]``, shape ``(N, S, 4, 4)``, base frame [m]."""
     psi = np.atleast_1d(np.asarray(psi, dtype=float))
-    rot = path.rotations()  # (N, 3, 3)
-    c, s = np.cos(psi), np.sin(psi)
-    x = rot[:, None, :, 0] * c[None, :, None] + rot[:, None, :, 1] * s[None, :, None]
-    y = rot[:, None, :, 1] * c[None, :, None] - rot[:, None, :, 0] * s[None, :, None]
-    out = np.zeros((len(path), psi.size, 4, 4))
+    return _frames(path.rotations(), path.p, np.cos(psi), np.sin(psi))
+
+
+def _frames(rot: np.ndarray, p: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``[rot·Rz(ψ), p]`` for rotations ``(M, 3, 3)``, points ``(M, 3)`` and ``cos ψ``,
+    ``sin ψ`` of shape ``(S,)`` (all points) or ``(M, 1)`` (one ψ per point): ``(M, S, 4, 4)``.
+    Elementwise only, so any subset of points and samples gives the same bits."""
+    c = c if c.ndim == 2 else c[None, :]
+    s = s if s.ndim == 2 else s[None, :]
+    x = rot[:, None, :, 0] * c[:, :, None] + rot[:, None, :, 1] * s[:, :, None]
+    y = rot[:, None, :, 1] * c[:, :, None] - rot[:, None, :, 0] * s[:, :, None]
+    out = np.zeros((len(rot), c.shape[1], 4, 4))
     out[..., :3, 0] = x
     out[..., :3, 1] = y
     out[..., :3, 2] = rot[:, None, :, 2]
-    out[..., :3, 3] = path.p[:, None, :]
+    out[..., :3, 3] = p[:, None, :]
     out[..., 3, 3] = 1.0
     return out
+
+
+class LadderPiece(NamedTuple):
+    """The rungs of path points ``k0 … k1−1`` (see :func:`ladder_pieces`).
+
+    Attributes:
+        k0, k1: the points covered.
+        q: rungs ``(M, n)``, ordered by point [rad] / [m].
+        layer: the point of each rung ``(M,)`` (ints, ``k0 ≤ layer < k1``).
+        psi_index: the ψ sample of each rung ``(M,)`` (ints).
+        index: ω_ps or ω_cond of each rung ``(M,)`` (zeros when not needed).
+        source: ``(point · S + sample) · 8 + branch`` of each rung (closed-form IK), ``(M,)``;
+            ``-1`` for numeric IK.
+        copy: which of its source's multi-turn copies each rung is ``(M,)`` (int8).
+    """
+
+    k0: int
+    k1: int
+    q: np.ndarray
+    layer: np.ndarray
+    psi_index: np.ndarray
+    index: np.ndarray
+    source: np.ndarray
+    copy: np.ndarray
+
+
+def ladder_pieces(
+    robot: Robot,
+    path: ToolPath,
+    *,
+    psi_step: float = math.radians(5.0),
+    singularity_index: str = "ps",
+    need_index: bool = True,
+    numeric_seeds: int = 4,
+    max_poses: int | None = None,
+):
+    """The ladder of :func:`build_ladder`, yielded piece by piece (:class:`LadderPiece`):
+    about ``max_poses`` target frames per piece for closed-form arms (so IK temporaries and the
+    rungs stay small), one piece for numeric IK (seeded point after point)."""
+    if singularity_index not in INDICES:
+        raise InputError(f"singularity_index {singularity_index!r}; known: {', '.join(INDICES)}")
+    grid = psi_samples(psi_step)
+    n_psi = len(grid)
+    if not supports_analytic_ik(robot):
+        q, layer, psi_idx = _ladder_numeric(robot, target_frames(path, grid), numeric_seeds)
+        index = _node_index(robot, q, np.arange(len(q)), singularity_index, need_index)
+        ok = np.isfinite(index)
+        none = np.full(int(ok.sum()), -1)
+        yield LadderPiece(
+            0, len(path), q[ok], layer[ok], psi_idx[ok], index[ok], none, none.astype(np.int8)
+        )
+        return
+    rot = path.rotations()
+    c, s = np.cos(grid), np.sin(grid)
+    step = max(1, int(PIECE_POSES if max_poses is None else max_poses) // n_psi)
+    for k0 in range(0, len(path), step):
+        k1 = min(len(path), k0 + step)
+        poses = _frames(rot[k0:k1], path.p[k0:k1], c, s)
+        q, layer, psi_idx, group, src = _ladder_analytic(robot, poses)
+        index = _node_index(robot, q, group, singularity_index, need_index)
+        ok = np.isfinite(index)
+        q, layer, psi_idx, index, src = q[ok], layer[ok], psi_idx[ok], index[ok], src[ok]
+        new = np.r_[True, src[1:] != src[:-1]] if len(src) else np.zeros(0, bool)
+        first = np.flatnonzero(new)
+        copy = (np.arange(len(src)) - first[np.cumsum(new) - 1]).astype(np.int8)
+        yield LadderPiece(k0, k1, q, layer + k0, psi_idx, index, src + k0 * n_psi * 8, copy)
+
+
+def rungs_from_sources(
+    robot: Robot, path: ToolPath, psi_step: float, source: np.ndarray, copy: np.ndarray
+) -> np.ndarray:
+    """The rungs named by ``source`` and ``copy`` (:class:`LadderPiece`), recomputed by
+    closed-form IK of their target frames: ``(M, n)``, the same bits as in the ladder."""
+    grid = psi_samples(psi_step)
+    n_psi = len(grid)
+    pose, branch = np.divmod(np.asarray(source, dtype=np.int64), 8)
+    k, sample = np.divmod(pose, n_psi)
+    c, s = np.cos(grid), np.sin(grid)
+    frames = _frames(path.rotations()[k], path.p[k], c[sample][:, None], s[sample][:, None])
+    sols = analytic_ik_batch(robot, frames[:, 0])[np.arange(len(k)), branch]
+    q, rows = multi_turn_copies(sols, robot.lower, robot.upper, robot.revolute)
+    pick = np.searchsorted(rows, np.arange(len(k))) + copy
+    if len(k) and (
+        np.any(pick >= len(rows))
+        or np.any(rows[np.minimum(pick, len(rows) - 1)] != np.arange(len(k)))
+    ):
+        raise RuntimeError("a rung's multi-turn copy could not be recomputed")
+    return q[pick]
 
 
 def build_ladder(
@@ -150,28 +251,32 @@ def build_ladder(
         singularity_index: ``"ps"`` (ω_ps, eq. 4.6) or ``"cond"`` (ω_cond, eq. 4.5).
         numeric_seeds: random seeds per pose for arms without closed form.
     """
-    if singularity_index not in INDICES:
-        raise InputError(f"singularity_index {singularity_index!r}; known: {', '.join(INDICES)}")
     if not (math.isfinite(singularity_weight) and singularity_weight >= 0):
         raise InputError(f"singularity_weight must be >= 0, got {singularity_weight}")
     start = time.perf_counter()
     grid = psi_samples(psi_step)
-    poses = target_frames(path, grid)
-    if supports_analytic_ik(robot):
-        q, layer, psi_idx, src = _ladder_analytic(robot, poses)
-    else:
-        q, layer, psi_idx = _ladder_numeric(robot, poses, numeric_seeds)
-        src = np.arange(len(q))
-    index = _node_index(robot, q, src, singularity_index, singularity_weight > 0)
-    finite = np.isfinite(index)
-    q, layer, psi_idx, index = q[finite], layer[finite], psi_idx[finite], index[finite]
+    pieces = list(
+        ladder_pieces(
+            robot,
+            path,
+            psi_step=psi_step,
+            singularity_index=singularity_index,
+            need_index=singularity_weight > 0,
+            numeric_seeds=numeric_seeds,
+        )
+    )
+    q = np.concatenate([x.q for x in pieces]) if pieces else np.zeros((0, robot.n))
+    layer, psi_idx, index = (
+        np.concatenate([getattr(x, f) for x in pieces]) if pieces else np.zeros(0, int)
+        for f in ("layer", "psi_index", "index")
+    )
     cuts = np.searchsorted(layer, np.arange(1, len(path)))
-    split = [np.split(a, cuts) for a in (q, grid[psi_idx], index)]
+    penalty = singularity_weight * index
     return Ladder(
-        q=split[0],
-        psi=split[1],
-        penalty=[singularity_weight * x for x in split[2]],
-        index=split[2],
+        q=np.split(q, cuts),
+        psi=np.split(grid[psi_idx], cuts),
+        penalty=np.split(penalty, cuts),
+        index=np.split(index, cuts),
         psi_grid=grid,
         ik_time=time.perf_counter() - start,
     )
@@ -189,7 +294,7 @@ def _ladder_analytic(robot: Robot, poses: np.ndarray):
     pose = src // 8
     # the two wrist solutions (i5) of a perpendicular wrist share their singular values
     group = src // 2 if wrist_flip_symmetric(robot) else src
-    return q, pose // n_psi, pose % n_psi, group
+    return q, pose // n_psi, pose % n_psi, group, src
 
 
 def wrist_flip_symmetric(robot: Robot) -> bool:
@@ -750,6 +855,51 @@ def plan_global(
     """
     start = time.perf_counter()
     bounds = step_bounds(robot, path, v_max)
+    if clearance is None and supports_analytic_ik(robot):
+        q, psi, sol_cost, sizes, ik_time, search_time = _plan_streamed(
+            robot, path, bounds, psi_step, weights, norm, singularity_weight,
+            singularity_index, chunk,
+        )  # fmt: skip
+        n_psi, extra = len(psi_samples(psi_step)), {}
+    else:
+        q, psi, sol_cost, sizes, ik_time, search_time, n_psi, extra = _plan_whole(
+            robot, path, bounds, psi_step, weights, norm, singularity_weight,
+            singularity_index, chunk, clearance,
+        )  # fmt: skip
+    params = {
+        "psi_step": psi_step,
+        "v_max": np.broadcast_to(bounds[0] / max(np.diff(path.t)[0], 1e-300), (robot.n,)).tolist()
+        if len(path) > 1
+        else None,
+        "norm": norm,
+        "singularity_weight": singularity_weight,
+        "singularity_index": singularity_index,
+    }
+    result = trajectory_result(robot, path, q, psi, method="global", params=params)
+    total = time.perf_counter() - start
+    result.wall_time = total
+    stats = PlannerStats(
+        points=len(path),
+        psi_samples=n_psi,
+        nodes=int(sizes.sum()),
+        max_nodes_per_layer=int(sizes.max()),
+        feasible_layers=int(np.sum(sizes > 0)),
+        ik_time=ik_time,
+        search_time=search_time,
+        total_time=total,
+        cost=sol_cost,
+        extra=extra,
+    )
+    result.params["stats"] = stats.__dict__.copy()
+    return GlobalPlan(result, stats, psi)
+
+
+def _plan_whole(
+    robot, path, bounds, psi_step, weights, norm, singularity_weight, singularity_index,
+    chunk, clearance,
+):  # fmt: skip
+    """The whole ladder at once (numeric IK, clearance): ``(q, ψ, cost, sizes, IK time,
+    search time, S, extra)``."""
     ladder = build_ladder(
         robot,
         path,
@@ -771,33 +921,64 @@ def plan_global(
     search_time = time.perf_counter() - t_search
     q = np.array([ladder.q[k][i] for k, i in enumerate(sol.index)])
     psi = np.array([ladder.psi[k][i] for k, i in enumerate(sol.index)])
-    params = {
-        "psi_step": psi_step,
-        "v_max": np.broadcast_to(bounds[0] / max(np.diff(path.t)[0], 1e-300), (robot.n,)).tolist()
-        if len(path) > 1
-        else None,
-        "norm": norm,
-        "singularity_weight": singularity_weight,
-        "singularity_index": singularity_index,
-    }
-    result = trajectory_result(robot, path, q, psi, method="global", params=params)
-    total = time.perf_counter() - start
-    result.wall_time = total
-    sizes = ladder.sizes
-    stats = PlannerStats(
-        points=len(path),
-        psi_samples=len(ladder.psi_grid),
-        nodes=int(sizes.sum()),
-        max_nodes_per_layer=int(sizes.max()),
-        feasible_layers=int(np.sum(sizes > 0)),
-        ik_time=ladder.ik_time,
-        search_time=search_time,
-        total_time=total,
-        cost=sol.cost,
-        extra=extra,
-    )
-    result.params["stats"] = stats.__dict__.copy()
-    return GlobalPlan(result, stats, psi)
+    return (
+        q, psi, sol.cost, ladder.sizes, ladder.ik_time, search_time, len(ladder.psi_grid), extra,
+    )  # fmt: skip
+
+
+def _plan_streamed(
+    robot, path, bounds, psi_step, weights, norm, singularity_weight, singularity_index, chunk
+):
+    """Closed-form arms: the ladder built and searched piece by piece (:func:`ladder_pieces`,
+    :class:`LadderDP`); kept per rung only its back pointer (int32), IK source and copy
+    number, the chosen rungs recomputed at the end (:func:`rungs_from_sources`). Memory
+    ``O(rungs × 13 bytes)`` instead of the ladder's ``O(rungs × 64 bytes)`` plus IK
+    temporaries. Returns ``(q, ψ, cost, sizes, IK time, search time)``."""
+    if not (math.isfinite(singularity_weight) and singularity_weight >= 0):
+        raise InputError(f"singularity_weight must be >= 0, got {singularity_weight}")
+    if norm not in NORMS:
+        raise InputError(f"norm {norm!r}; known: {', '.join(NORMS)}")
+    n = robot.n
+    w = np.broadcast_to(np.asarray(1.0 if weights is None else weights, dtype=float), (n,))
+    if np.any(bounds < 0) or np.any(w < 0):
+        raise InputError("dq_max and weights must be >= 0")
+    dp = LadderDP(n, np.ascontiguousarray(w), norm, chunk=chunk)
+    sources, copies, sizes = [], [], []
+    ik_time = search_time = 0.0
+    t0 = time.perf_counter()
+    for piece in ladder_pieces(
+        robot,
+        path,
+        psi_step=psi_step,
+        singularity_index=singularity_index,
+        need_index=singularity_weight > 0,
+    ):
+        t1 = time.perf_counter()
+        ik_time += t1 - t0
+        size = np.bincount(piece.layer - piece.k0, minlength=piece.k1 - piece.k0)
+        if np.any(size == 0):
+            k = piece.k0 + int(np.flatnonzero(size == 0)[0])
+            raise _unreachable(k, "no IK solution within the joint limits at any spin ψ")
+        into = bounds[max(piece.k0 - 1, 0) : piece.k1 - 1]
+        dp.feed(piece.q, singularity_weight * piece.index, np.r_[0, np.cumsum(size)], into)
+        small = np.int32 if piece.source.max(initial=0) < 2**31 else np.int64
+        sources.append(piece.source.astype(small))
+        copies.append(piece.copy)
+        sizes.append(size)
+        t0 = time.perf_counter()
+        search_time += t0 - t1
+    t1 = time.perf_counter()
+    index, cost = dp.finish()
+    sizes = np.concatenate(sizes)
+    rows = np.r_[0, np.cumsum(sizes)][:-1] + index
+    source = np.concatenate(sources)[rows]
+    copy = np.concatenate(copies)[rows]
+    search_time += time.perf_counter() - t1
+    t1 = time.perf_counter()
+    q = rungs_from_sources(robot, path, psi_step, source, copy)
+    ik_time += time.perf_counter() - t1
+    psi = psi_samples(psi_step)[(source // 8) % len(psi_samples(psi_step))]
+    return q, psi, cost, sizes, ik_time, search_time
 
 
 def clearance_penalties(robot: Robot, ladder: Ladder, clearance) -> dict:

@@ -27,7 +27,7 @@ from ..model.kinematics import tcp_pose
 from ..model.robot import Robot
 from ..paths.toolpath import ToolPath
 from ..twa.result import Result
-from .planner import build_ladder
+from .planner import ladder_pieces, psi_samples
 
 __all__ = ["FIELDS", "RedundancyMap", "redundancy_map", "trajectory_psi"]
 
@@ -74,26 +74,28 @@ def redundancy_map(
         path: the tool path in the base frame.
         psi_step: ψ sampling step [rad].
     """
-    ladder = build_ladder(robot, path, psi_step=psi_step, singularity_weight=1.0)
-    n_pts, n_psi = len(path), len(ladder.psi_grid)
+    grid = psi_samples(psi_step)
+    n_pts, n_psi = len(path), len(grid)
     step = 2 * math.pi / n_psi
     best = np.full((n_pts, n_psi), -np.inf)
     ps = np.full((n_pts, n_psi), np.nan)
     mom = np.full((n_pts, n_psi), np.nan)
-    for k, (q, psi, index) in enumerate(zip(ladder.q, ladder.psi, ladder.index, strict=True)):
+    # piece by piece (a few thousand target frames each): memory stays O(points × ψ)
+    for piece in ladder_pieces(robot, path, psi_step=psi_step, singularity_index="ps"):
+        q, layer, index = piece.q, piece.layer, piece.index
         if not len(q):
             continue
         dist = np.min(np.minimum(q - robot.lower, robot.upper - q), axis=1)
-        col = np.rint(psi / step).astype(int) % n_psi
-        order = np.lexsort((dist, col))  # per column, the best distance comes last
-        last = np.r_[col[order][1:] != col[order][:-1], True]
-        pick = order[last]
-        best[k, col[pick]] = dist[pick]
-        ps[k, col[pick]] = index[pick]
-        mom[k, col[pick]] = _mom(robot, q[pick])
+        col = np.rint(grid[piece.psi_index] / step).astype(int) % n_psi
+        order = np.lexsort((dist, col, layer))  # per point and column, the best comes last
+        key = layer[order] * n_psi + col[order]
+        pick = order[np.r_[key[1:] != key[:-1], True]]
+        best[layer[pick], col[pick]] = dist[pick]
+        ps[layer[pick], col[pick]] = index[pick]
+        mom[layer[pick], col[pick]] = _mom(robot, q[pick])
     feasible = np.isfinite(best)
     best[~feasible] = np.nan
-    return RedundancyMap(robot, path, ladder.psi_grid, feasible, best, ps, mom)
+    return RedundancyMap(robot, path, grid, feasible, best, ps, mom)
 
 
 def _mom(robot: Robot, q: np.ndarray) -> np.ndarray:
