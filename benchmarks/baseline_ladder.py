@@ -9,7 +9,13 @@ joint; edge cost ``Σ_i w_i Δ_i²``; node penalties added; first layer free), c
 * for each rung of the next layer, a **binary search** gives the window of previous rungs
   within the bound on that joint, and only those are tested joint by joint (early exit on the
   first violated bound) and costed;
-* back pointers per layer, then backtracking.
+* the whole layer loop compiled (no Python between layers), back pointers per rung, then
+  backtracking.
+
+Review (issue 15): the first version looped over the layers in Python (a dozen numpy calls
+per layer, ~20% of its time on the saddle); a careful engineer compiles that loop too, so it
+does now. Its pruning is unchanged: one sorted joint, a binary-searched window, joint-by-joint
+exits on the bound and on the running cost.
 
 Exact (no pruning beyond the bounds). It shares nothing with the project's search except the
 ladder it is given (IK done once, :func:`twa_pin.planning.planner.build_ladder`), so the
@@ -83,39 +89,88 @@ def _compiled():
             cost_out[b] = best + pen[b] if arg >= 0 else np.inf
             back_out[b] = arg
 
-    _SEARCH = layer
-    return layer
+    @numba.njit(cache=True)
+    def search(q, pen, offsets, bounds, w, cost, back):
+        # the whole layer loop compiled: no Python between layers
+        n_layers = offsets.shape[0] - 1
+        n = q.shape[1]
+        r0, r1 = offsets[0], offsets[1]
+        for b in range(r0, r1):
+            cost[b] = pen[b]
+            back[b] = -1
+        for k in range(1, n_layers):
+            p0, p1 = offsets[k - 1], offsets[k]
+            r0, r1 = offsets[k], offsets[k + 1]
+            bound = bounds[k - 1]
+            # the most selective joint: largest spread over its bound (finite bounds only)
+            j_sort = 0
+            best_ratio = -1.0
+            for i in range(n):
+                if math.isfinite(bound[i]):
+                    lo = np.inf
+                    hi = -np.inf
+                    for a in range(p0, p1):
+                        lo = min(lo, q[a, i])
+                        hi = max(hi, q[a, i])
+                    ratio = (hi - lo) / max(bound[i], 1e-300)
+                    if ratio > best_ratio:
+                        best_ratio = ratio
+                        j_sort = i
+            layer(q[p0:p1], cost[p0:p1], q[r0:r1], pen[r0:r1], bound, w, j_sort,
+                  cost[r0:r1], back[r0:r1])  # fmt: skip
+            reached = False
+            for b in range(r0, r1):
+                if math.isfinite(cost[b]):
+                    reached = True
+                    break
+            if not reached:
+                return k
+        return -1
+
+    _SEARCH = search
+    return search
 
 
 def baseline_ladder_search(q_layers, penalties, dq_max, weights=None):
-    """``(index (N,), cost)`` of the optimal path; the same problem as ``ladder_search``."""
-    layer = _compiled()
-    n_layers = len(q_layers)
-    n = np.asarray(q_layers[0]).shape[1]
-    bounds = np.broadcast_to(np.asarray(dq_max, dtype=float), (n_layers - 1, n))
-    w = np.broadcast_to(np.asarray(1.0 if weights is None else weights, dtype=float), (n,))
-    w = np.ascontiguousarray(w)
-    cost = np.asarray(penalties[0], dtype=float).copy()
-    backs = []
-    for k in range(1, n_layers):
-        prev_q = np.ascontiguousarray(q_layers[k - 1], dtype=float)
-        next_q = np.ascontiguousarray(q_layers[k], dtype=float)
-        bound = np.ascontiguousarray(bounds[k - 1])
-        spread = np.ptp(prev_q, axis=0) / np.maximum(bound, 1e-300)
-        j_sort = int(np.argmax(np.where(np.isfinite(bound), spread, -1.0)))
-        new = np.empty(len(next_q))
-        back = np.empty(len(next_q), dtype=np.int64)
-        pen = np.ascontiguousarray(penalties[k], dtype=float)
-        layer(prev_q, cost, next_q, pen, bound, w, j_sort, new, back)
-        cost = new
-        backs.append(back)
-        if not np.any(np.isfinite(cost)):
-            raise ValueError(f"layer {k}: no rung reachable")
+    """``(index (N,), cost)`` of the optimal path; the same problem as ``ladder_search``.
+
+    ``q_layers``: a list of ``(K_k, n)`` arrays, or ``(q (M, n), offsets (N+1,))`` already
+    stacked (then ``penalties`` is ``(M,)``).
+    """
+    if isinstance(q_layers, tuple):
+        q, offsets = q_layers
+        pen = penalties
+    else:
+        q = np.concatenate(q_layers)
+        pen = np.concatenate(penalties)
+        offsets = np.r_[0, np.cumsum([len(x) for x in q_layers])]
+    return _search_stacked(q, pen, offsets, dq_max, weights)
+
+
+def _search_stacked(q, pen, offsets, dq_max, weights):
+    search = _compiled()
+    n_layers = len(offsets) - 1
+    n = q.shape[1]
+    bounds = np.ascontiguousarray(
+        np.broadcast_to(np.asarray(dq_max, dtype=float), (n_layers - 1, n))
+    )
+    w = np.ascontiguousarray(
+        np.broadcast_to(np.asarray(1.0 if weights is None else weights, dtype=float), (n,))
+    )
+    cost = np.empty(len(q))
+    back = np.empty(len(q), dtype=np.int64)
+    q = np.require(q, dtype=float, requirements=["C", "W"])
+    pen = np.require(pen, dtype=float, requirements=["C", "W"])
+    offsets = np.require(offsets, dtype=np.int64, requirements=["C", "W"])
+    fail = search(q, pen, offsets, bounds, w, cost, back)
+    if fail >= 0:
+        raise ValueError(f"layer {fail}: no rung reachable")
     idx = np.empty(n_layers, dtype=np.int64)
-    idx[-1] = int(np.argmin(cost))
-    for k in range(n_layers - 2, -1, -1):
-        idx[k] = backs[k][idx[k + 1]]
-    return idx, float(np.min(cost))
+    last = cost[offsets[-2] : offsets[-1]]
+    idx[-1] = int(np.argmin(last))
+    for k in range(n_layers - 1, 0, -1):
+        idx[k - 1] = back[offsets[k] + idx[k]]
+    return idx, float(np.min(last))
 
 
 def compare(robot, path, psi_step, repeat=3, label=""):
@@ -126,14 +181,19 @@ def compare(robot, path, psi_step, repeat=3, label=""):
     ladder = build_ladder(robot, path, psi_step=psi_step)
     ik_s = time.perf_counter() - t0
     bounds = step_bounds(robot, path, None)
-    baseline_ladder_search(ladder.q[:3], ladder.penalty[:3], bounds[:2])  # compile / load
+    ladder_search(ladder.q[:3], ladder.penalty[:3], bounds[:2])  # compile / load
+    baseline_ladder_search(ladder.q[:3], ladder.penalty[:3], bounds[:2])
+    # the baseline gets the ladder already stacked (not timed); the project's search takes
+    # the Ladder's layers, which are views of one stacked array (no copy either)
+    stacked = (np.concatenate(ladder.q), np.r_[0, np.cumsum(ladder.sizes)])
+    pen = np.concatenate(ladder.penalty)
     proj, base = [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         sol = ladder_search(ladder.q, ladder.penalty, bounds)
         proj.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        _, cost = baseline_ladder_search(ladder.q, ladder.penalty, bounds)
+        _, cost = baseline_ladder_search(stacked, pen, bounds)
         base.append(time.perf_counter() - t0)
     same = math.isclose(sol.cost, cost, rel_tol=1e-9, abs_tol=1e-12)
     row = {

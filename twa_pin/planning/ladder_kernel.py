@@ -145,7 +145,7 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
         else:
             w_a = np.inf
             n_a = 1
-        cap_b = max(1, (8 * m + 64) // n_a)
+        cap_b = max(1, (2 * m + 64) // n_a)
         if use_b and m > 0:
             w_b = max(bound[jb] / SUB_B, (hi_j[jb] - lo_j[jb]) / cap_b, 1e-300)
             n_b = int((hi_j[jb] - lo_j[jb]) * (1.0 / w_b)) + 1
@@ -191,6 +191,24 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
             arg = -1
             x = xo[b - r0]
             if pen[b] < np.inf and m > 0:
+                # a first guess, the rung of the same row (the ladder's rows keep their
+                # ψ sample and branch from point to point): a bound for the cost test below
+                g = b - r0
+                if g < m_all and p_c[g] < np.inf:
+                    e = 0.0
+                    bad = False
+                    for i in range(n):
+                        d = abs(q[b, i] - p_q[g, i])
+                        if d > bound[i]:
+                            bad = True
+                            break
+                        if squared:
+                            e = e + w[i] * d * d
+                        else:
+                            e = max(e, w[i] * d)
+                    if not bad:
+                        best = p_c[g] + e
+                        arg = g
                 c_lo, c_hi = 0, 0
                 d_lo, d_hi = 0, 0
                 if use_a:

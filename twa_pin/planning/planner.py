@@ -76,8 +76,9 @@ __all__ = [
 
 NORMS = ("squared", "max")
 INDICES = ("ps", "cond")
-#: Target frames per piece of the ladder (:func:`ladder_pieces`): ~10 MB of IK temporaries.
-PIECE_POSES = 8192
+#: Target frames per piece of the ladder (:func:`ladder_pieces`): ~10 MB of IK and Jacobian
+#: temporaries (the batched Jacobian keeps every joint frame of every rung).
+PIECE_POSES = 1024
 NO_TRANSITION = "no rung reachable from the previous point within the speed limits"
 
 
@@ -528,6 +529,8 @@ class LadderDP:
                     self._first_empty, "no IK solution within the joint limits at any ψ sample"
                 )
             raise _unreachable(k, NO_TRANSITION)
+        if len(q) and int(np.max(np.diff(offsets))) <= np.iinfo(np.int16).max:
+            back = back.astype(np.int16)  # rows of a layer: half the memory
         self.backs.append(back)
         self.run_offsets.append(offsets)
         self.layers += len(sizes)
@@ -943,6 +946,7 @@ def _plan_streamed(
     if np.any(bounds < 0) or np.any(w < 0):
         raise InputError("dq_max and weights must be >= 0")
     dp = LadderDP(n, np.ascontiguousarray(w), norm, chunk=chunk)
+    n_psi = len(psi_samples(psi_step))
     sources, copies, sizes = [], [], []
     ik_time = search_time = 0.0
     t0 = time.perf_counter()
@@ -961,9 +965,15 @@ def _plan_streamed(
             raise _unreachable(k, "no IK solution within the joint limits at any spin ψ")
         into = bounds[max(piece.k0 - 1, 0) : piece.k1 - 1]
         dp.feed(piece.q, singularity_weight * piece.index, np.r_[0, np.cumsum(size)], into)
-        small = np.int32 if piece.source.max(initial=0) < 2**31 else np.int64
-        sources.append(piece.source.astype(small))
-        copies.append(piece.copy)
+        # per rung, what recomputes it: ψ sample (uint8 up to 256 samples) and branch · 16 +
+        # copy (uint8 up to 16 copies), else the whole source number
+        sample = (piece.source // 8) % n_psi
+        if n_psi <= 256 and piece.copy.max(initial=0) < 16:
+            sources.append(sample.astype(np.uint8))
+            copies.append((piece.source % 8 * 16 + piece.copy).astype(np.uint8))
+        else:
+            sources.append(sample.astype(np.int64))
+            copies.append((piece.source % 8 * 16 + piece.copy).astype(np.int64))
         sizes.append(size)
         t0 = time.perf_counter()
         search_time += t0 - t1
@@ -971,14 +981,27 @@ def _plan_streamed(
     index, cost = dp.finish()
     sizes = np.concatenate(sizes)
     rows = np.r_[0, np.cumsum(sizes)][:-1] + index
-    source = np.concatenate(sources)[rows]
-    copy = np.concatenate(copies)[rows]
+    sample = _take(sources, rows).astype(np.int64)
+    packed = _take(copies, rows).astype(np.int64)
+    source = (np.arange(len(path)) * n_psi + sample) * 8 + packed // 16
+    copy = packed % 16
     search_time += time.perf_counter() - t1
     t1 = time.perf_counter()
     q = rungs_from_sources(robot, path, psi_step, source, copy)
     ik_time += time.perf_counter() - t1
     psi = psi_samples(psi_step)[(source // 8) % len(psi_samples(psi_step))]
     return q, psi, cost, sizes, ik_time, search_time
+
+
+def _take(parts: list[np.ndarray], rows: np.ndarray) -> np.ndarray:
+    """``np.concatenate(parts)[rows]`` without the concatenation (rows sorted)."""
+    ends = np.cumsum([len(x) for x in parts])
+    which = np.searchsorted(ends, rows, side="right")
+    out = np.empty(len(rows), dtype=np.result_type(*parts))
+    for i in np.unique(which):
+        sel = which == i
+        out[sel] = parts[i][rows[sel] - (ends[i] - len(parts[i]))]
+    return out
 
 
 def clearance_penalties(robot: Robot, ladder: Ladder, clearance) -> dict:
