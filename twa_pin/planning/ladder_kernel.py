@@ -29,8 +29,7 @@ import os
 
 import numpy as np
 
-_KERNEL: dict = {}
-prange = range  # numba.prange once compiled (see kernel())
+_KERNEL = None
 
 
 def numba_available() -> bool:
@@ -44,26 +43,23 @@ def numba_available() -> bool:
     return True
 
 
-def kernel(parallel: bool = False):
-    """The compiled chunk search (compiled once, cached on disk by numba); ``parallel``:
-    the rungs of a layer split over numba's threads (``prange``)."""
-    if parallel not in _KERNEL:
+def kernel():
+    """The compiled search (compiled once, cached on disk by numba)."""
+    global _KERNEL, _cell_range
+    if _KERNEL is None:
         import numba
 
         jit = numba.njit(cache=True, nogil=True)
-        g = globals()
-        if not hasattr(g["_cell_range"], "py_func"):
-            g["_cell_range"] = jit(_cell_range)
-        g["prange"] = numba.prange
-        _KERNEL[parallel] = numba.njit(cache=True, nogil=True, parallel=parallel)(_search_layers)
-    return _KERNEL[parallel]
+        _cell_range = jit(_cell_range)
+        _KERNEL = jit(_search_layers)
+    return _KERNEL
 
 
-def search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, parallel=False):
+def search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared):
     """Run the DP over the layers of ``q`` (compiled); see :func:`_search_layers`."""
     back = np.empty(len(q), dtype=np.int32)
     cost = np.empty(len(q))
-    fail = kernel(parallel)(
+    fail = kernel()(
         _c(prev_q, np.float64),
         _c(prev_cost, np.float64),
         _c(q, np.float64),
@@ -103,37 +99,58 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
     n_layers = offsets.shape[0] - 1
     p_q = prev_q
     p_c = prev_cost
+    # buffers for the largest layer, allocated once
+    big = prev_q.shape[0]
+    for lay in range(n_layers):
+        big = max(big, offsets[lay + 1] - offsets[lay])
+    live_buf = np.empty(big, dtype=np.int64)
+    key = np.empty(big, dtype=np.int64)
+    start = np.empty(4 * big + 130, dtype=np.int64)
+    fill = np.empty(4 * big + 130, dtype=np.int64)
+    s_q = np.empty((n, big))
+    s_c = np.empty(big)
+    s_id = np.empty(big, dtype=np.int64)
+    xo = np.empty((big, n))
+    ratio = np.empty(n)
+    lo_j = np.empty(n)
+    hi_j = np.empty(n)
+    order = np.empty(n, dtype=np.int64)
+    b_ord = np.empty(n)
+    w_ord = np.empty(n)
     for lay in range(n_layers):
         r0 = offsets[lay]
         r1 = offsets[lay + 1]
         bound = bounds[lay]
         # live previous rungs
         m_all = p_q.shape[0]
-        live = np.empty(m_all, dtype=np.int64)
         m = 0
         for a in range(m_all):
             if p_c[a] < np.inf:
-                live[m] = a
+                live_buf[m] = a
                 m += 1
-        live = live[:m]
+        live = live_buf[:m]
         # check order: finite bounds by spread / bound (descending), then the others
-        ratio = np.full(n, -1.0)
-        lo_j = np.full(n, np.inf)
-        hi_j = np.full(n, -np.inf)
+        for i in range(n):
+            lo_j[i] = np.inf
+            hi_j[i] = -np.inf
         for t in range(m):
             a = live[t]
             for i in range(n):
                 v = p_q[a, i]
-                if v < lo_j[i]:
-                    lo_j[i] = v
-                if v > hi_j[i]:
-                    hi_j[i] = v
+                lo_j[i] = min(lo_j[i], v)
+                hi_j[i] = max(hi_j[i], v)
         n_fin = 0
         for i in range(n):
+            ratio[i] = -1.0
             if bound[i] < np.inf:
                 n_fin += 1
                 ratio[i] = (hi_j[i] - lo_j[i]) / max(bound[i], 1e-300) if m else 0.0
-        order = np.argsort(-ratio, kind="mergesort")
+        for i in range(n):  # stable insertion sort of the joints, largest ratio first
+            order[i] = i
+            u = i
+            while u > 0 and ratio[order[u - 1]] < ratio[order[u]]:
+                order[u - 1], order[u] = order[u], order[u - 1]
+                u -= 1
         ja = order[0]
         jb = order[1] if n > 1 else order[0]
         use_a = n_fin >= 1
@@ -156,21 +173,19 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
         base_b = lo_j[jb] if use_b else 0.0
         inv_a = 1.0 / w_a
         inv_b = 1.0 / w_b
-        key = np.zeros(m, dtype=np.int64)
         for t in range(m):
             a = live[t]
             ka = int((p_q[a, ja] - base_a) * inv_a) if use_a else 0
             kb = int((p_q[a, jb] - base_b) * inv_b) if use_b else 0
             key[t] = ka * n_b + kb
-        start = np.zeros(n_a * n_b + 1, dtype=np.int64)
+        for c in range(n_a * n_b + 1):
+            start[c] = 0
         for t in range(m):
             start[key[t] + 1] += 1
         for c in range(n_a * n_b):
             start[c + 1] += start[c]
-        fill = start[:-1].copy()
-        s_q = np.empty((n, m))
-        s_c = np.empty(m)
-        s_id = np.empty(m, dtype=np.int64)
+        for c in range(n_a * n_b):
+            fill[c] = start[c]
         for t in range(m):
             dst = fill[key[t]]
             fill[key[t]] += 1
@@ -179,14 +194,14 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
                 s_q[i, dst] = p_q[a, order[i]]
             s_c[dst] = p_c[a]
             s_id[dst] = a
-        b_ord = np.empty(n)
         for i in range(n):
             b_ord[i] = bound[order[i]]
-        xo = np.empty((r1 - r0, n))  # the next rungs' joints in check order
+            w_ord[i] = w[order[i]]
+        # the next rungs' joints in check order
         for b in range(r0, r1):
             for i in range(n):
                 xo[b - r0, i] = q[b, order[i]]
-        for b in prange(r0, r1):
+        for b in range(r0, r1):
             best = np.inf
             arg = -1
             x = xo[b - r0]
@@ -222,8 +237,27 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
                         ca = s_c[t]
                         if ca > best:
                             continue  # the cost so far alone is no better
+                        # the most selective joint alone: over its bound, or its share of the
+                        # edge already no better (exact: a float sum of terms >= 0 is no less
+                        # than any one of them, and rounding is monotone)
+                        d = abs(x[0] - s_q[0, t])
+                        if d > b_ord[0]:
+                            continue
+                        if ca + (w_ord[0] * d * d if squared else w_ord[0] * d) > best:
+                            continue
+                        part = w_ord[0] * d * d if squared else w_ord[0] * d
+                        if n > 1:  # and with the second one (a sub-sum of the edge)
+                            d = abs(x[1] - s_q[1, t])
+                            if d > b_ord[1]:
+                                continue
+                            if squared:
+                                part = part + w_ord[1] * d * d
+                            else:
+                                part = max(part, w_ord[1] * d)
+                            if ca + part > best:
+                                continue
                         ok = True
-                        for i in range(n):  # most selective joint first
+                        for i in range(2, n):
                             if abs(x[i] - s_q[i, t]) > b_ord[i]:
                                 ok = False
                                 break

@@ -499,12 +499,8 @@ class LadderDP:
         """
         offsets = np.asarray(offsets, dtype=np.int64)
         sizes = np.diff(offsets)
-        # layers without a usable rung (none, or every penalty inf): the search stops there
-        finite = np.r_[0, np.cumsum(np.isfinite(pen))]
-        empty = np.flatnonzero(finite[offsets[1:]] == finite[offsets[:-1]])
-        self._first_empty = self.layers + int(empty[0]) if empty.size else None
         if self.layers == 0:
-            if self._first_empty == 0:
+            if not np.any(np.isfinite(pen[: offsets[1]])):
                 raise _unreachable(0, "no IK solution within the joint limits at any ψ sample")
             self.prev_q = np.asarray(q[: offsets[1]], dtype=float)
             self.cost = np.asarray(pen[: offsets[1]], dtype=float).copy()
@@ -523,12 +519,14 @@ class LadderDP:
         else:
             cost, back, fail = self._numpy_layers(q, pen, offsets, bounds)
         if fail >= 0:
-            k = self.layers + fail
-            if self._first_empty is not None and self._first_empty <= k:
+            # the first layer no rung of which is reached: none usable (no rung, or every
+            # penalty inf), or none within the speed limits
+            lo, hi = offsets[fail], offsets[fail + 1]
+            if not np.any(np.isfinite(pen[lo:hi])):
                 raise _unreachable(
-                    self._first_empty, "no IK solution within the joint limits at any ψ sample"
+                    self.layers + fail, "no IK solution within the joint limits at any ψ sample"
                 )
-            raise _unreachable(k, NO_TRANSITION)
+            raise _unreachable(self.layers + fail, NO_TRANSITION)
         if len(q) and int(np.max(np.diff(offsets))) <= np.iinfo(np.int16).max:
             back = back.astype(np.int16)  # rows of a layer: half the memory
         self.backs.append(back)
