@@ -512,16 +512,16 @@ def user_target_lines(u: dict, numba_startup_s: float | None = None) -> list[str
     if "rss_mib" in mp:
         out.append(
             f"map --with-twa --with-global peak RSS = {mp['rss_mib']:.0f} MiB (target ≤ 300): "
-            f"{_ok(mp['rss_mib'] <= 300)} — not worked on here: the global plan's ladder of the "
-            "whole saddle (4.2 M rungs) and its IK temporaries dominate"
+            f"{_ok(mp['rss_mib'] <= 300)} — the ladder is built and searched piece by piece "
+            "(1024 target frames each; per rung only an int16 back pointer and two uint8 kept); "
+            "about 245 MiB are fixed once numba's LLVM is up (imports 178 MiB + 65 MiB)"
         )
     for row in u["planner_baseline"]:
         ratio = row["baseline_vs_project"]
         out.append(
             f"planner search, {row['case']}: baseline (numba, sorted window) / project = "
-            f"{ratio:.2f} (target ≥ 3): {_ok(ratio >= 3)} — the baseline is the faster one; "
-            f"IK included on both sides {row['with_ik_baseline_vs_project']:.2f}; same optimum: "
-            f"{row['same_cost']}"
+            f"{ratio:.2f} (target ≥ 3): {_ok(ratio >= 3)}; IK included on both sides "
+            f"{row['with_ik_baseline_vs_project']:.2f}; same optimum: {row['same_cost']}"
         )
     out.append(
         "planner quality (target 5, a continuous refinement of the global plan): not done "
@@ -601,11 +601,14 @@ def user_markdown(u: dict) -> list[str]:
         "",
         "## Planner search against a compiled baseline (issue 15)",
         "",
-        "`benchmarks/baseline_ladder.py`: numba, the previous layer sorted on its most "
-        "selective joint, a binary-searched window per rung, joint-by-joint early exits. Both "
-        "searches get the same ladder (IK done once, shared); the second ratio adds each "
-        "side's IK (the baseline uses the project's IK). Collision pruning excluded. Wall time "
-        "(best of repeats).",
+        "`benchmarks/baseline_ladder.py`: numba, the whole layer loop compiled, the previous "
+        "layer sorted on its most selective joint, a binary-searched window per rung, "
+        "joint-by-joint early exits on the bound and the running cost. The project's search "
+        "(`ladder_search`, numba backend): a grid index on the two most selective joints, "
+        "a same-row first guess, partial-edge exits. Both searches get the same ladder (IK "
+        "done once, shared; each takes it stacked, no copy timed); the second ratio adds each "
+        "side's IK (the baseline uses the project's IK). Collision pruning excluded. Single "
+        "thread, wall time (best of repeats).",
         "",
         "| case | rungs | IK [s] | project search [s] | baseline search [s] | "
         "baseline / project | same optimum |",

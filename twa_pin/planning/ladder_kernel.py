@@ -110,7 +110,6 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
     s_q = np.empty((n, big))
     s_c = np.empty(big)
     s_id = np.empty(big, dtype=np.int64)
-    xo = np.empty((big, n))
     ratio = np.empty(n)
     lo_j = np.empty(n)
     hi_j = np.empty(n)
@@ -123,22 +122,20 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
         bound = bounds[lay]
         # live previous rungs
         m_all = p_q.shape[0]
+        # check order: finite bounds by spread / bound (descending), then the others
+        for i in range(n):
+            lo_j[i] = np.inf
+            hi_j[i] = -np.inf
         m = 0
         for a in range(m_all):
             if p_c[a] < np.inf:
                 live_buf[m] = a
                 m += 1
+                for i in range(n):
+                    v = p_q[a, i]
+                    lo_j[i] = min(lo_j[i], v)
+                    hi_j[i] = max(hi_j[i], v)
         live = live_buf[:m]
-        # check order: finite bounds by spread / bound (descending), then the others
-        for i in range(n):
-            lo_j[i] = np.inf
-            hi_j[i] = -np.inf
-        for t in range(m):
-            a = live[t]
-            for i in range(n):
-                v = p_q[a, i]
-                lo_j[i] = min(lo_j[i], v)
-                hi_j[i] = max(hi_j[i], v)
         n_fin = 0
         for i in range(n):
             ratio[i] = -1.0
@@ -197,15 +194,12 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
         for i in range(n):
             b_ord[i] = bound[order[i]]
             w_ord[i] = w[order[i]]
-        # the next rungs' joints in check order
-        for b in range(r0, r1):
-            for i in range(n):
-                xo[b - r0, i] = q[b, order[i]]
         for b in range(r0, r1):
             best = np.inf
             arg = -1
-            x = xo[b - r0]
             if pen[b] < np.inf and m > 0:
+                x0 = q[b, ja]
+                x1 = q[b, jb]
                 # a first guess, the rung of the same row (the ladder's rows keep their
                 # ψ sample and branch from point to point): a bound for the cost test below
                 g = b - r0
@@ -227,9 +221,9 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
                 c_lo, c_hi = 0, 0
                 d_lo, d_hi = 0, 0
                 if use_a:
-                    c_lo, c_hi = _cell_range(x[0], bound[ja], base_a, inv_a, n_a)
+                    c_lo, c_hi = _cell_range(x0, bound[ja], base_a, inv_a, n_a)
                 if use_b:
-                    d_lo, d_hi = _cell_range(x[1], bound[jb], base_b, inv_b, n_b)
+                    d_lo, d_hi = _cell_range(x1, bound[jb], base_b, inv_b, n_b)
                 for c in range(c_lo, c_hi + 1):
                     t0 = start[c * n_b + d_lo]
                     t1 = start[c * n_b + d_hi + 1]
@@ -240,14 +234,14 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
                         # the most selective joint alone: over its bound, or its share of the
                         # edge already no better (exact: a float sum of terms >= 0 is no less
                         # than any one of them, and rounding is monotone)
-                        d = abs(x[0] - s_q[0, t])
+                        d = abs(x0 - s_q[0, t])
                         if d > b_ord[0]:
                             continue
                         if ca + (w_ord[0] * d * d if squared else w_ord[0] * d) > best:
                             continue
                         part = w_ord[0] * d * d if squared else w_ord[0] * d
                         if n > 1:  # and with the second one (a sub-sum of the edge)
-                            d = abs(x[1] - s_q[1, t])
+                            d = abs(x1 - s_q[1, t])
                             if d > b_ord[1]:
                                 continue
                             if squared:
@@ -258,7 +252,7 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
                                 continue
                         ok = True
                         for i in range(2, n):
-                            if abs(x[i] - s_q[i, t]) > b_ord[i]:
+                            if abs(q[b, order[i]] - s_q[i, t]) > b_ord[i]:
                                 ok = False
                                 break
                         if not ok:
