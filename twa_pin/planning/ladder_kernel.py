@@ -202,8 +202,17 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
                 x1 = q[b, jb]
                 # a first guess, the rung of the same row (the ladder's rows keep their
                 # ψ sample and branch from point to point): a bound for the cost test below
-                g = b - r0
-                if g < m_all and p_c[g] < np.inf:
+                # (and the row after the previous rung's choice: rows shift together where a
+                # multi-turn copy enters or leaves the limits)
+                for guess in range(2):
+                    if guess == 0:
+                        g = b - r0
+                    else:
+                        if b == r0 or back[b - 1] < 0 or back[b - 1] + 1 == b - r0:
+                            break
+                        g = back[b - 1] + 1
+                    if g >= m_all or not (p_c[g] < np.inf):
+                        continue
                     e = 0.0
                     bad = False
                     for i in range(n):
@@ -216,8 +225,10 @@ def _search_layers(prev_q, prev_cost, q, pen, offsets, bounds, w, squared, cost,
                         else:
                             e = max(e, w[i] * d)
                     if not bad:
-                        best = p_c[g] + e
-                        arg = g
+                        tot = p_c[g] + e
+                        if tot < best or (tot == best and g < arg):
+                            best = tot
+                            arg = g
                 c_lo, c_hi = 0, 0
                 d_lo, d_hi = 0, 0
                 if use_a:
