@@ -10,17 +10,21 @@ an index on the previous layer that exploits the ladder's structure:
   arm joints 6 and 4: joint 6 follows ψ, joint 4 separates the wrist branches and their 2π
   copies) are chosen per layer;
 * the previous layer's live rungs are bucketed in cells of width ``dq_max[ja]`` on ``ja`` and
-  sorted on ``jb`` inside each cell (a stable counting sort: exact ordering), stored as
-  structure-of-arrays in check order;
-* a rung ``b`` visits the (two or three) cells its bound on ``ja`` overlaps and, in each, the
-  binary-searched window of its bound on ``jb``; candidates whose cost alone is not below the
-  best so far are skipped before any joint is read, the rest are tested joint by joint (most
-  selective first, early exit) and costed in the natural joint order.
+  of width ``dq_max[jb] / 2`` on ``jb`` (a counting sort; one table of cell starts), stored
+  as structure-of-arrays in check order;
+* a rung ``b`` first tries two guesses — the previous rung of the same row (rows keep their
+  ψ sample and branch from point to point) and the row after the previous rung's choice —
+  which give a tight bound at once; then it visits the (two or three) cells its bound on
+  ``ja`` overlaps and, in each, the contiguous run of ``jb`` cells its bound overlaps.
+  Candidates whose cost alone, or plus their edge share on ``ja`` (then ``jb``), is above the
+  best so far are skipped; the rest are tested joint by joint (early exit) and costed in the
+  natural joint order.
 
-The pruning is exact: the windows are widened by a relative 1e-9 before the exact test
-``|q_b,i − q_a,i| ≤ dq_max_i`` (the same floating-point expression as the reference), edge
-costs are summed in the same order as :func:`twa_pin.planning.planner.ladder_search_reference`
-and ties go to the lowest previous index, so the result equals the reference's bit for bit.
+The pruning is exact: the cells are widened by a relative 1e-9 before the exact test
+``|q_b,i − q_a,i| ≤ dq_max_i`` (the same floating-point expression as the reference); a
+partial edge is a sub-sum of non-negative terms, never above the full float sum; edge costs
+are summed in the same order as :func:`twa_pin.planning.planner.ladder_search_reference` and
+ties go to the lowest previous index, so the result equals the reference's bit for bit.
 """
 
 from __future__ import annotations
