@@ -988,7 +988,27 @@ def _plan_streamed(
     q = rungs_from_sources(robot, path, psi_step, source, copy)
     ik_time += time.perf_counter() - t1
     psi = psi_samples(psi_step)[(source // 8) % len(psi_samples(psi_step))]
+    del dp, sources, copies
+    release_heap()
     return q, psi, cost, sizes, ik_time, search_time
+
+
+def release_heap() -> bool:
+    """Hand the C heap's freed memory back to the OS (glibc's ``malloc_trim``; ``False``
+    elsewhere). The ladder's pieces leave megabytes of freed temporaries between small live
+    blocks, which glibc keeps; this is what dask's workers do for the same reason."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    try:
+        trim = ctypes.CDLL(name).malloc_trim if name else None
+    except (OSError, AttributeError):
+        trim = None
+    if trim is None:
+        return False
+    trim(0)
+    return True
 
 
 def _take(parts: list[np.ndarray], rows: np.ndarray) -> np.ndarray:

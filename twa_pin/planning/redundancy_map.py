@@ -27,7 +27,7 @@ from ..model.kinematics import tcp_pose
 from ..model.robot import Robot
 from ..paths.toolpath import ToolPath
 from ..twa.result import Result
-from .planner import ladder_pieces, psi_samples
+from .planner import ladder_pieces, psi_samples, release_heap
 
 __all__ = ["FIELDS", "RedundancyMap", "redundancy_map", "trajectory_psi"]
 
@@ -93,6 +93,7 @@ def redundancy_map(
         best[layer[pick], col[pick]] = dist[pick]
         ps[layer[pick], col[pick]] = index[pick]
         mom[layer[pick], col[pick]] = _mom(robot, q[pick])
+    release_heap()  # the pieces' freed temporaries
     feasible = np.isfinite(best)
     best[~feasible] = np.nan
     return RedundancyMap(robot, path, grid, feasible, best, ps, mom)
