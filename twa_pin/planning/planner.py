@@ -831,6 +831,11 @@ def plan_global(
 ) -> GlobalPlan:
     """Globally optimal joint trajectory over the sampled spin ψ (module docstring).
 
+    Closed-form (Pieper) arms without a clearance task build and search the ladder piece by
+    piece (:func:`_plan_streamed`: about 4 bytes per rung kept, the chosen rungs recomputed);
+    numeric IK and the clearance task hold the whole ladder (:func:`_plan_whole`). Both give
+    the same plan. An unreachable point is reported in path order, whichever the reason.
+
     Args:
         robot: the robot with its tool (``robot.tool``).
         path: the tool path in the base frame; its time stamps give the step bounds.
