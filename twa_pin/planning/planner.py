@@ -897,6 +897,7 @@ def plan_global(
         extra=extra,
     )
     result.params["stats"] = stats.__dict__.copy()
+    release_heap()  # the ladder's and the evaluation's freed temporaries
     return GlobalPlan(result, stats, psi)
 
 
@@ -993,8 +994,6 @@ def _plan_streamed(
     q = rungs_from_sources(robot, path, psi_step, source, copy)
     ik_time += time.perf_counter() - t1
     psi = psi_samples(psi_step)[(source // 8) % len(psi_samples(psi_step))]
-    del dp, sources, copies
-    release_heap()
     return q, psi, cost, sizes, ik_time, search_time
 
 
