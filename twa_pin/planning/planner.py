@@ -16,10 +16,13 @@ its cost is::
 with ω = ω_ps (eq. 4.6) or ω_cond (eq. 4.5) of the TCP Jacobian, subject to the joint-speed
 limits ``|Δq_i| ≤ v_max_i · Δt_k``. The first rung is free (the planner picks its own start
 posture, SPEC §5). :func:`ladder_search` finds the optimum exactly by dynamic programming,
-keeping only node arrays and one back-pointer per node (memory ``O(points × rungs)``), and
-doing the layer-to-layer minimum by numpy broadcasting over chunks of nearby rungs, each
-against the previous rungs inside its bounding box grown by the step bounds (exact: the
-others violate a speed limit). :func:`ladder_search_reference` is the plain per-edge version.
+keeping only the last layer and one int32 back-pointer per node (:class:`LadderDP`, which can
+be fed the ladder piece by piece). The layer-to-layer minimum is compiled when numba is
+installed (:mod:`twa_pin.planning.ladder_kernel`: a grid index on the two most selective
+joints, exact, equal to the reference bit for bit); otherwise numpy broadcasting over chunks
+of nearby rungs, each against the previous rungs inside its bounding box grown by the step
+bounds (exact: the others violate a speed limit). :func:`ladder_search_reference` is the
+plain per-edge version, a correctness oracle.
 
 Arms without a closed form (UR5, Panda, any URDF) get their rungs from :func:`numeric_ik`,
 seeded by the previous point's solutions of the same ψ sample: correct but much slower, and
@@ -58,19 +61,26 @@ from ..twa.task_error import orientation_error
 __all__ = [
     "GlobalPlan",
     "Ladder",
+    "LadderDP",
+    "LadderPiece",
     "LadderSolution",
     "PlannerStats",
     "build_ladder",
     "ladder_search",
+    "ladder_pieces",
     "ladder_search_reference",
     "plan_global",
     "psi_samples",
     "refine_plan",
+    "rungs_from_sources",
     "target_frames",
 ]
 
 NORMS = ("squared", "max")
 INDICES = ("ps", "cond")
+#: Target frames per piece of the ladder (:func:`ladder_pieces`): ~10 MB of IK and Jacobian
+#: temporaries (the batched Jacobian keeps every joint frame of every rung).
+PIECE_POSES = 1024
 NO_TRANSITION = "no rung reachable from the previous point within the speed limits"
 
 
@@ -117,17 +127,112 @@ def psi_samples(psi_step: float) -> np.ndarray:
 def target_frames(path: ToolPath, psi: ArrayLike) -> np.ndarray:
     """Target TCP poses ``[R_path(k)·Rz(ψ_s), p(k)]``, shape ``(N, S, 4, 4)``, base frame [m]."""
     psi = np.atleast_1d(np.asarray(psi, dtype=float))
-    rot = path.rotations()  # (N, 3, 3)
-    c, s = np.cos(psi), np.sin(psi)
-    x = rot[:, None, :, 0] * c[None, :, None] + rot[:, None, :, 1] * s[None, :, None]
-    y = rot[:, None, :, 1] * c[None, :, None] - rot[:, None, :, 0] * s[None, :, None]
-    out = np.zeros((len(path), psi.size, 4, 4))
+    return _frames(path.rotations(), path.p, np.cos(psi), np.sin(psi))
+
+
+def _frames(rot: np.ndarray, p: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``[rot·Rz(ψ), p]`` for rotations ``(M, 3, 3)``, points ``(M, 3)`` and ``cos ψ``,
+    ``sin ψ`` of shape ``(S,)`` (all points) or ``(M, 1)`` (one ψ per point): ``(M, S, 4, 4)``.
+    Elementwise only, so any subset of points and samples gives the same bits."""
+    c = c if c.ndim == 2 else c[None, :]
+    s = s if s.ndim == 2 else s[None, :]
+    x = rot[:, None, :, 0] * c[:, :, None] + rot[:, None, :, 1] * s[:, :, None]
+    y = rot[:, None, :, 1] * c[:, :, None] - rot[:, None, :, 0] * s[:, :, None]
+    out = np.zeros((len(rot), c.shape[1], 4, 4))
     out[..., :3, 0] = x
     out[..., :3, 1] = y
     out[..., :3, 2] = rot[:, None, :, 2]
-    out[..., :3, 3] = path.p[:, None, :]
+    out[..., :3, 3] = p[:, None, :]
     out[..., 3, 3] = 1.0
     return out
+
+
+class LadderPiece(NamedTuple):
+    """The rungs of path points ``k0 … k1−1`` (see :func:`ladder_pieces`).
+
+    Attributes:
+        k0, k1: the points covered.
+        q: rungs ``(M, n)``, ordered by point [rad] / [m].
+        layer: the point of each rung ``(M,)`` (ints, ``k0 ≤ layer < k1``).
+        psi_index: the ψ sample of each rung ``(M,)`` (ints).
+        index: ω_ps or ω_cond of each rung ``(M,)`` (zeros when not needed).
+        source: ``(point · S + sample) · 8 + branch`` of each rung (closed-form IK), ``(M,)``;
+            ``-1`` for numeric IK.
+        copy: which of its source's multi-turn copies each rung is ``(M,)`` (int8).
+    """
+
+    k0: int
+    k1: int
+    q: np.ndarray
+    layer: np.ndarray
+    psi_index: np.ndarray
+    index: np.ndarray
+    source: np.ndarray
+    copy: np.ndarray
+
+
+def ladder_pieces(
+    robot: Robot,
+    path: ToolPath,
+    *,
+    psi_step: float = math.radians(5.0),
+    singularity_index: str = "ps",
+    need_index: bool = True,
+    numeric_seeds: int = 4,
+    max_poses: int | None = None,
+):
+    """The ladder of :func:`build_ladder`, yielded piece by piece (:class:`LadderPiece`):
+    about ``max_poses`` target frames per piece for closed-form arms (so IK temporaries and the
+    rungs stay small), one piece for numeric IK (seeded point after point)."""
+    if singularity_index not in INDICES:
+        raise InputError(f"singularity_index {singularity_index!r}; known: {', '.join(INDICES)}")
+    grid = psi_samples(psi_step)
+    n_psi = len(grid)
+    if not supports_analytic_ik(robot):
+        q, layer, psi_idx = _ladder_numeric(robot, target_frames(path, grid), numeric_seeds)
+        index = _node_index(robot, q, np.arange(len(q)), singularity_index, need_index)
+        ok = np.isfinite(index)
+        none = np.full(int(ok.sum()), -1)
+        yield LadderPiece(
+            0, len(path), q[ok], layer[ok], psi_idx[ok], index[ok], none, none.astype(np.int8)
+        )
+        return
+    rot = path.rotations()
+    c, s = np.cos(grid), np.sin(grid)
+    step = max(1, int(PIECE_POSES if max_poses is None else max_poses) // n_psi)
+    for k0 in range(0, len(path), step):
+        k1 = min(len(path), k0 + step)
+        poses = _frames(rot[k0:k1], path.p[k0:k1], c, s)
+        q, layer, psi_idx, group, src = _ladder_analytic(robot, poses)
+        index = _node_index(robot, q, group, singularity_index, need_index)
+        ok = np.isfinite(index)
+        q, layer, psi_idx, index, src = q[ok], layer[ok], psi_idx[ok], index[ok], src[ok]
+        new = np.r_[True, src[1:] != src[:-1]] if len(src) else np.zeros(0, bool)
+        first = np.flatnonzero(new)
+        copy = (np.arange(len(src)) - first[np.cumsum(new) - 1]).astype(np.int8)
+        yield LadderPiece(k0, k1, q, layer + k0, psi_idx, index, src + k0 * n_psi * 8, copy)
+
+
+def rungs_from_sources(
+    robot: Robot, path: ToolPath, psi_step: float, source: np.ndarray, copy: np.ndarray
+) -> np.ndarray:
+    """The rungs named by ``source`` and ``copy`` (:class:`LadderPiece`), recomputed by
+    closed-form IK of their target frames: ``(M, n)``, the same bits as in the ladder."""
+    grid = psi_samples(psi_step)
+    n_psi = len(grid)
+    pose, branch = np.divmod(np.asarray(source, dtype=np.int64), 8)
+    k, sample = np.divmod(pose, n_psi)
+    c, s = np.cos(grid), np.sin(grid)
+    frames = _frames(path.rotations()[k], path.p[k], c[sample][:, None], s[sample][:, None])
+    sols = analytic_ik_batch(robot, frames[:, 0])[np.arange(len(k)), branch]
+    q, rows = multi_turn_copies(sols, robot.lower, robot.upper, robot.revolute)
+    pick = np.searchsorted(rows, np.arange(len(k))) + copy
+    if len(k) and (
+        np.any(pick >= len(rows))
+        or np.any(rows[np.minimum(pick, len(rows) - 1)] != np.arange(len(k)))
+    ):
+        raise RuntimeError("a rung's multi-turn copy could not be recomputed")
+    return q[pick]
 
 
 def build_ladder(
@@ -149,28 +254,32 @@ def build_ladder(
         singularity_index: ``"ps"`` (ω_ps, eq. 4.6) or ``"cond"`` (ω_cond, eq. 4.5).
         numeric_seeds: random seeds per pose for arms without closed form.
     """
-    if singularity_index not in INDICES:
-        raise InputError(f"singularity_index {singularity_index!r}; known: {', '.join(INDICES)}")
     if not (math.isfinite(singularity_weight) and singularity_weight >= 0):
         raise InputError(f"singularity_weight must be >= 0, got {singularity_weight}")
     start = time.perf_counter()
     grid = psi_samples(psi_step)
-    poses = target_frames(path, grid)
-    if supports_analytic_ik(robot):
-        q, layer, psi_idx, src = _ladder_analytic(robot, poses)
-    else:
-        q, layer, psi_idx = _ladder_numeric(robot, poses, numeric_seeds)
-        src = np.arange(len(q))
-    index = _node_index(robot, q, src, singularity_index, singularity_weight > 0)
-    finite = np.isfinite(index)
-    q, layer, psi_idx, index = q[finite], layer[finite], psi_idx[finite], index[finite]
+    pieces = list(
+        ladder_pieces(
+            robot,
+            path,
+            psi_step=psi_step,
+            singularity_index=singularity_index,
+            need_index=singularity_weight > 0,
+            numeric_seeds=numeric_seeds,
+        )
+    )
+    q = np.concatenate([x.q for x in pieces]) if pieces else np.zeros((0, robot.n))
+    layer, psi_idx, index = (
+        np.concatenate([getattr(x, f) for x in pieces]) if pieces else np.zeros(0, int)
+        for f in ("layer", "psi_index", "index")
+    )
     cuts = np.searchsorted(layer, np.arange(1, len(path)))
-    split = [np.split(a, cuts) for a in (q, grid[psi_idx], index)]
+    penalty = singularity_weight * index
     return Ladder(
-        q=split[0],
-        psi=split[1],
-        penalty=[singularity_weight * x for x in split[2]],
-        index=split[2],
+        q=np.split(q, cuts),
+        psi=np.split(grid[psi_idx], cuts),
+        penalty=np.split(penalty, cuts),
+        index=np.split(index, cuts),
         psi_grid=grid,
         ik_time=time.perf_counter() - start,
     )
@@ -188,7 +297,7 @@ def _ladder_analytic(robot: Robot, poses: np.ndarray):
     pose = src // 8
     # the two wrist solutions (i5) of a perpendicular wrist share their singular values
     group = src // 2 if wrist_flip_symmetric(robot) else src
-    return q, pose // n_psi, pose % n_psi, group
+    return q, pose // n_psi, pose % n_psi, group, src
 
 
 def wrist_flip_symmetric(robot: Robot) -> bool:
@@ -277,6 +386,9 @@ def _unreachable(k: int, why: str) -> UnreachablePoint:
     return UnreachablePoint(k, math.inf, f"path point {k}: {why}")
 
 
+BACKENDS = ("numpy", "numba")
+
+
 def ladder_search(
     q_layers: list[np.ndarray],
     penalties: list[np.ndarray],
@@ -285,8 +397,9 @@ def ladder_search(
     weights: ArrayLike | None = None,
     norm: str = "squared",
     chunk: int = 16,
+    backend: str | None = None,
 ) -> LadderSolution:
-    """Exact dynamic programming over a ladder graph, vectorised (see the module docstring).
+    """Exact dynamic programming over a ladder graph (see the module docstring).
 
     Edge cost between rungs ``a`` (layer k) and ``b`` (layer k+1) with ``Δ = q_b − q_a``:
     ``Σ_i w_i Δ_i²`` (``norm="squared"``) or ``max_i w_i |Δ_i|`` (``"max"``); the edge exists
@@ -299,7 +412,12 @@ def ladder_search(
         dq_max: joint-step bounds, shape ``(n,)`` or ``(N−1, n)`` [rad]; ``None``: no bound.
         weights: joint weights ``w``, shape ``(n,)`` (default ones).
         norm: ``"squared"`` or ``"max"``.
-        chunk: rungs of layer k+1 handled per broadcast (memory ``chunk × window × 8`` bytes).
+        chunk: rungs of layer k+1 per broadcast of the numpy backend (memory
+            ``chunk × window × 8`` bytes).
+        backend: ``"numba"`` (the compiled layer steps of
+            :mod:`twa_pin.planning.ladder_kernel`, equal to the reference bit for bit),
+            ``"numpy"`` (chunked broadcasting, :func:`_layer_step`) or ``None`` (numba when
+            installed).
 
     Returns:
         :class:`LadderSolution`.
@@ -311,29 +429,141 @@ def ladder_search(
     if norm not in NORMS:
         raise InputError(f"norm {norm!r}; known: {', '.join(NORMS)}")
     n, bound, w = _check_ladder(q_layers, penalties, dq_max, weights)
-    cost = np.asarray(penalties[0], dtype=float).copy()
-    backs: list[np.ndarray] = []
-    for k in range(len(q_layers)):
-        if len(q_layers[k]) == 0 or not np.any(np.isfinite(penalties[k])):
-            raise _unreachable(k, "no IK solution within the joint limits at any ψ sample")
-        if k == 0:
-            continue
-        step, back = _layer_step(
-            np.asarray(q_layers[k - 1], float),
-            cost,
-            np.asarray(q_layers[k], float),
-            bound[k - 1],
-            w,
-            norm,
-            chunk,
-        )
-        cost = step + np.asarray(penalties[k], dtype=float)
-        if not np.any(np.isfinite(cost)):
-            raise _unreachable(
-                k, "no rung reachable from the previous point within the speed limits"
+    search = LadderDP(n, w, norm, chunk=chunk, backend=backend)
+    q_layers = [np.asarray(x, dtype=float).reshape(len(x), n) for x in q_layers]
+    penalties = [np.asarray(x, dtype=float).reshape(-1) for x in penalties]
+    for k, (qk, pk) in enumerate(zip(q_layers, penalties, strict=True)):
+        if len(qk) != len(pk):
+            raise InputError(f"layer {k}: {len(qk)} rungs but {len(pk)} penalties")
+    offsets = np.r_[0, np.cumsum([len(x) for x in q_layers])]
+    search.feed(_stacked(q_layers), _stacked(penalties), offsets, bound)
+    index, cost = search.finish()
+    return LadderSolution(index, cost, len(q_layers))
+
+
+def _stacked(parts: list[np.ndarray]) -> np.ndarray:
+    """``np.concatenate(parts)``, without the copy when the parts are consecutive slices of
+    one C-contiguous array (a :class:`Ladder`'s layers are: :func:`build_ladder` splits)."""
+    base = parts[0].base if parts[0].base is not None else parts[0]
+    if isinstance(base, np.ndarray) and base.flags.c_contiguous and base.dtype == np.float64:
+        start = parts[0].__array_interface__["data"][0]
+        origin = base.__array_interface__["data"][0]
+        total = sum(p.size for p in parts)
+        at = start
+        consecutive = True
+        for p in parts:
+            if not (p.flags.c_contiguous and (p.base is base or p is base)) or (
+                p.size and p.__array_interface__["data"][0] != at
+            ):
+                consecutive = False
+                break
+            at += p.nbytes
+        skip = (start - origin) // base.itemsize
+        if consecutive and skip + total <= base.size:
+            flat = base.reshape(-1)[skip : skip + total]
+            return flat.reshape((-1,) + parts[0].shape[1:])
+    return np.concatenate(parts)
+
+
+class LadderDP:
+    """The ladder's dynamic programme fed layers in runs (streaming, see :func:`ladder_search`).
+
+    Keeps only the last layer's rungs and costs and one int32 back pointer per rung, so a
+    caller can build the ladder piece by piece and drop each piece once fed.
+
+    Args:
+        n: joints. ``w (n,)``: joint weights. ``norm``: ``"squared"`` or ``"max"``.
+        chunk, backend: as in :func:`ladder_search`.
+    """
+
+    def __init__(self, n, w, norm, *, chunk=16, backend=None):
+        from .ladder_kernel import numba_available
+
+        if backend is None:
+            backend = "numba" if numba_available() else "numpy"
+        if backend not in BACKENDS:
+            raise InputError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
+        self.n, self.w, self.norm, self.chunk, self.backend = n, w, norm, chunk, backend
+        self.layers = 0
+        self.prev_q = None
+        self.cost = None
+        self.backs: list[np.ndarray] = []  # per run of layers, flat int32
+        self.run_offsets: list[np.ndarray] = []
+
+    def feed(self, q, pen, offsets, bounds) -> None:
+        """Add layers: rungs ``q (M, n)``, node costs ``pen (M,)``, layer ``l`` = rows
+        ``offsets[l]:offsets[l+1]``, and ``bounds`` the step bounds into each layer but the
+        ladder's first, ``(L, n)`` (``(L−1, n)`` on the first call).
+
+        Raises:
+            UnreachablePoint: as :func:`ladder_search` (``index`` counts from the ladder's
+                first layer).
+        """
+        offsets = np.asarray(offsets, dtype=np.int64)
+        sizes = np.diff(offsets)
+        if self.layers == 0:
+            if not np.any(np.isfinite(pen[: offsets[1]])):
+                raise _unreachable(0, "no IK solution within the joint limits at any ψ sample")
+            self.prev_q = np.asarray(q[: offsets[1]], dtype=float)
+            self.cost = np.asarray(pen[: offsets[1]], dtype=float).copy()
+            self.layers = 1
+            q, pen, offsets = q[offsets[1] :], pen[offsets[1] :], offsets[1:] - offsets[1]
+            sizes = sizes[1:]
+        if not len(sizes):
+            return
+        bounds = np.broadcast_to(np.asarray(bounds, dtype=float), (len(sizes), self.n))
+        if self.backend == "numba":
+            from .ladder_kernel import search_layers
+
+            cost, back, fail = search_layers(
+                self.prev_q, self.cost, q, pen, offsets, bounds, self.w, self.norm == "squared"
             )
-        backs.append(back)
-    return LadderSolution(_backtrack(cost, backs), float(np.min(cost)), len(q_layers))
+        else:
+            cost, back, fail = self._numpy_layers(q, pen, offsets, bounds)
+        if fail >= 0:
+            # the first layer no rung of which is reached: none usable (no rung, or every
+            # penalty inf), or none within the speed limits
+            lo, hi = offsets[fail], offsets[fail + 1]
+            if not np.any(np.isfinite(pen[lo:hi])):
+                raise _unreachable(
+                    self.layers + fail, "no IK solution within the joint limits at any ψ sample"
+                )
+            raise _unreachable(self.layers + fail, NO_TRANSITION)
+        if len(q) and int(np.max(np.diff(offsets))) <= np.iinfo(np.int16).max:
+            back = back.astype(np.int16)  # rows of a layer: half the memory
+        self.backs.append(back)
+        self.run_offsets.append(offsets)
+        self.layers += len(sizes)
+        self.prev_q = np.array(q[offsets[-2] :], dtype=float)
+        self.cost = cost[offsets[-2] :].copy()
+
+    def _numpy_layers(self, q, pen, offsets, bounds):
+        cost = np.empty(len(q))
+        back = np.empty(len(q), dtype=np.int32)
+        prev_q, prev_cost = self.prev_q, self.cost
+        for li in range(len(offsets) - 1):
+            lo, hi = offsets[li], offsets[li + 1]
+            nxt = np.asarray(q[lo:hi], dtype=float)
+            step, bk = _layer_step(
+                prev_q, prev_cost, nxt, bounds[li], self.w, self.norm, self.chunk
+            )
+            cost[lo:hi] = step + pen[lo:hi]
+            back[lo:hi] = bk
+            if not np.any(np.isfinite(cost[lo:hi])):
+                return cost, back, li
+            prev_q, prev_cost = nxt, cost[lo:hi]
+        return cost, back, -1
+
+    def finish(self) -> tuple[np.ndarray, float]:
+        """``(index (N,), cost)``: the chosen rung of every layer and the optimal cost."""
+        idx = np.empty(self.layers, dtype=int)
+        idx[-1] = int(np.argmin(self.cost))
+        k = self.layers - 1
+        for back, offsets in zip(reversed(self.backs), reversed(self.run_offsets), strict=True):
+            for li in range(len(offsets) - 2, -1, -1):
+                idx[k - 1] = back[offsets[li] + idx[k]]
+                k -= 1
+        return idx, float(np.min(self.cost))
 
 
 def _backtrack(cost: np.ndarray, backs: list[np.ndarray]) -> np.ndarray:
@@ -606,6 +836,11 @@ def plan_global(
     """Globally optimal joint trajectory over the sampled spin ψ (module docstring), then
     refined by a continuous step on ψ (#15, :mod:`twa_pin.planning.refine`).
 
+    Closed-form (Pieper) arms without a clearance task build and search the ladder piece by
+    piece (:func:`_plan_streamed`: about 4 bytes per rung kept, the chosen rungs recomputed);
+    numeric IK and the clearance task hold the whole ladder (:func:`_plan_whole`). Both give
+    the same plan. An unreachable point is reported in path order, whichever the reason.
+
     Args:
         robot: the robot with its tool (``robot.tool``).
         path: the tool path in the base frame; its time stamps give the step bounds.
@@ -637,27 +872,17 @@ def plan_global(
     """
     start = time.perf_counter()
     bounds = step_bounds(robot, path, v_max)
-    ladder = build_ladder(
-        robot,
-        path,
-        psi_step=psi_step,
-        singularity_weight=singularity_weight,
-        singularity_index=singularity_index,
-    )
-    for k, layer in enumerate(ladder.q):
-        if len(layer) == 0:
-            raise _unreachable(k, "no IK solution within the joint limits at any spin ψ")
-    extra = {}
-    if clearance is not None:  # #16: collision pruning and the clearance penalty
-        extra = clearance_penalties(robot, ladder, clearance.check())
-        for k, pen in enumerate(ladder.penalty):
-            if not np.any(np.isfinite(pen)):
-                raise _unreachable(k, "every rung at every spin ψ is in collision")
-    t_search = time.perf_counter()
-    sol = ladder_search(ladder.q, ladder.penalty, bounds, weights=weights, norm=norm, chunk=chunk)
-    search_time = time.perf_counter() - t_search
-    q = np.array([ladder.q[k][i] for k, i in enumerate(sol.index)])
-    psi = np.array([ladder.psi[k][i] for k, i in enumerate(sol.index)])
+    if clearance is None and supports_analytic_ik(robot):
+        q, psi, sol_cost, sizes, ik_time, search_time = _plan_streamed(
+            robot, path, bounds, psi_step, weights, norm, singularity_weight,
+            singularity_index, chunk,
+        )  # fmt: skip
+        n_psi, extra = len(psi_samples(psi_step)), {}
+    else:
+        q, psi, sol_cost, sizes, ik_time, search_time, n_psi, extra = _plan_whole(
+            robot, path, bounds, psi_step, weights, norm, singularity_weight,
+            singularity_index, chunk, clearance,
+        )  # fmt: skip
     params = {
         "psi_step": psi_step,
         "v_max": np.broadcast_to(bounds[0] / max(np.diff(path.t)[0], 1e-300), (robot.n,)).tolist()
@@ -670,20 +895,20 @@ def plan_global(
     result = trajectory_result(robot, path, q, psi, method="global", params=params)
     total = time.perf_counter() - start
     result.wall_time = total
-    sizes = ladder.sizes
     stats = PlannerStats(
         points=len(path),
-        psi_samples=len(ladder.psi_grid),
+        psi_samples=n_psi,
         nodes=int(sizes.sum()),
         max_nodes_per_layer=int(sizes.max()),
         feasible_layers=int(np.sum(sizes > 0)),
-        ik_time=ladder.ik_time,
+        ik_time=ik_time,
         search_time=search_time,
         total_time=total,
-        cost=sol.cost,
+        cost=sol_cost,
         extra=extra,
     )
     result.params["stats"] = stats.__dict__.copy()
+    release_heap()  # the ladder's and the evaluation's freed temporaries
     plan = GlobalPlan(result, stats, psi)
     if refine and clearance is not None:
         stats.extra["refine"] = {"reason": "not refined: a clearance task (workcell unseen)"}
@@ -739,6 +964,131 @@ def refine_plan(
     result.wall_time = stats.total_time
     result.params["stats"] = stats.__dict__.copy()
     return GlobalPlan(result, stats, ref.psi)
+
+
+def _plan_whole(
+    robot, path, bounds, psi_step, weights, norm, singularity_weight, singularity_index,
+    chunk, clearance,
+):  # fmt: skip
+    """The whole ladder at once (numeric IK, clearance): ``(q, ψ, cost, sizes, IK time,
+    search time, S, extra)``."""
+    ladder = build_ladder(
+        robot,
+        path,
+        psi_step=psi_step,
+        singularity_weight=singularity_weight,
+        singularity_index=singularity_index,
+    )
+    for k, layer in enumerate(ladder.q):
+        if len(layer) == 0:
+            raise _unreachable(k, "no IK solution within the joint limits at any spin ψ")
+    extra = {}
+    if clearance is not None:  # #16: collision pruning and the clearance penalty
+        extra = clearance_penalties(robot, ladder, clearance.check())
+        for k, pen in enumerate(ladder.penalty):
+            if not np.any(np.isfinite(pen)):
+                raise _unreachable(k, "every rung at every spin ψ is in collision")
+    t_search = time.perf_counter()
+    sol = ladder_search(ladder.q, ladder.penalty, bounds, weights=weights, norm=norm, chunk=chunk)
+    search_time = time.perf_counter() - t_search
+    q = np.array([ladder.q[k][i] for k, i in enumerate(sol.index)])
+    psi = np.array([ladder.psi[k][i] for k, i in enumerate(sol.index)])
+    return (
+        q, psi, sol.cost, ladder.sizes, ladder.ik_time, search_time, len(ladder.psi_grid), extra,
+    )  # fmt: skip
+
+
+def _plan_streamed(
+    robot, path, bounds, psi_step, weights, norm, singularity_weight, singularity_index, chunk
+):
+    """Closed-form arms: the ladder built and searched piece by piece (:func:`ladder_pieces`,
+    :class:`LadderDP`); kept per rung only its back pointer (int32), IK source and copy
+    number, the chosen rungs recomputed at the end (:func:`rungs_from_sources`). Memory
+    ``O(rungs × 13 bytes)`` instead of the ladder's ``O(rungs × 64 bytes)`` plus IK
+    temporaries. Returns ``(q, ψ, cost, sizes, IK time, search time)``."""
+    if not (math.isfinite(singularity_weight) and singularity_weight >= 0):
+        raise InputError(f"singularity_weight must be >= 0, got {singularity_weight}")
+    if norm not in NORMS:
+        raise InputError(f"norm {norm!r}; known: {', '.join(NORMS)}")
+    n = robot.n
+    w = np.broadcast_to(np.asarray(1.0 if weights is None else weights, dtype=float), (n,))
+    if np.any(bounds < 0) or np.any(w < 0):
+        raise InputError("dq_max and weights must be >= 0")
+    dp = LadderDP(n, np.ascontiguousarray(w), norm, chunk=chunk)
+    n_psi = len(psi_samples(psi_step))
+    sources, copies, sizes = [], [], []
+    ik_time = search_time = 0.0
+    t0 = time.perf_counter()
+    for piece in ladder_pieces(
+        robot,
+        path,
+        psi_step=psi_step,
+        singularity_index=singularity_index,
+        need_index=singularity_weight > 0,
+    ):
+        t1 = time.perf_counter()
+        ik_time += t1 - t0
+        size = np.bincount(piece.layer - piece.k0, minlength=piece.k1 - piece.k0)
+        if np.any(size == 0):
+            k = piece.k0 + int(np.flatnonzero(size == 0)[0])
+            raise _unreachable(k, "no IK solution within the joint limits at any spin ψ")
+        into = bounds[max(piece.k0 - 1, 0) : piece.k1 - 1]
+        dp.feed(piece.q, singularity_weight * piece.index, np.r_[0, np.cumsum(size)], into)
+        # per rung, what recomputes it: ψ sample (uint8 up to 256 samples) and branch · 16 +
+        # copy (uint8 up to 16 copies), else the whole source number
+        sample = (piece.source // 8) % n_psi
+        if n_psi <= 256 and piece.copy.max(initial=0) < 16:
+            sources.append(sample.astype(np.uint8))
+            copies.append((piece.source % 8 * 16 + piece.copy).astype(np.uint8))
+        else:
+            sources.append(sample.astype(np.int64))
+            copies.append((piece.source % 8 * 16 + piece.copy).astype(np.int64))
+        sizes.append(size)
+        t0 = time.perf_counter()
+        search_time += t0 - t1
+    t1 = time.perf_counter()
+    index, cost = dp.finish()
+    sizes = np.concatenate(sizes)
+    rows = np.r_[0, np.cumsum(sizes)][:-1] + index
+    sample = _take(sources, rows).astype(np.int64)
+    packed = _take(copies, rows).astype(np.int64)
+    source = (np.arange(len(path)) * n_psi + sample) * 8 + packed // 16
+    copy = packed % 16
+    search_time += time.perf_counter() - t1
+    t1 = time.perf_counter()
+    q = rungs_from_sources(robot, path, psi_step, source, copy)
+    ik_time += time.perf_counter() - t1
+    psi = psi_samples(psi_step)[(source // 8) % len(psi_samples(psi_step))]
+    return q, psi, cost, sizes, ik_time, search_time
+
+
+def release_heap() -> bool:
+    """Hand the C heap's freed memory back to the OS (glibc's ``malloc_trim``; ``False``
+    elsewhere). The ladder's pieces leave megabytes of freed temporaries between small live
+    blocks, which glibc keeps; this is what dask's workers do for the same reason."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("c")
+    try:
+        trim = ctypes.CDLL(name).malloc_trim if name else None
+    except (OSError, AttributeError):
+        trim = None
+    if trim is None:
+        return False
+    trim(0)
+    return True
+
+
+def _take(parts: list[np.ndarray], rows: np.ndarray) -> np.ndarray:
+    """``np.concatenate(parts)[rows]`` without the concatenation (rows sorted)."""
+    ends = np.cumsum([len(x) for x in parts])
+    which = np.searchsorted(ends, rows, side="right")
+    out = np.empty(len(rows), dtype=np.result_type(*parts))
+    for i in np.unique(which):
+        sel = which == i
+        out[sel] = parts[i][rows[sel] - (ends[i] - len(parts[i]))]
+    return out
 
 
 def clearance_penalties(robot: Robot, ladder: Ladder, clearance) -> dict:
