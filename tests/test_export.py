@@ -194,6 +194,15 @@ def test_krl_structure_and_read_back(results, tmp_path):
     t_back, q_back = read_krl(src, dat)
     assert np.max(np.abs(np.degrees(q_back - q))) <= 5e-5 + 1e-9
     assert np.max(np.abs(t_back - (t - t[0]))) <= 1e-4  # 1e-4 s grid and 1e-6 % shares
+    # the program reads back as a tool path: its E6AXIS points through the robot's FK
+    from twa_pin.model.kinematics import tcp_pose
+    from twa_pin.paths.pathio import load_path
+
+    robot = load_robot(KUKA)
+    path = load_path(out, fk=lambda qq: tcp_pose(robot, qq).homogeneous, speed=0.05)
+    assert len(path) == len(t)
+    tcp = np.array([tcp_pose(robot, qi).translation for qi in q])
+    assert np.max(np.linalg.norm(path.p - tcp, axis=1)) < 1e-5  # 5e-5° per axis
 
 
 def test_a_solved_abb_result_exports(tmp_path):

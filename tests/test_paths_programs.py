@@ -174,11 +174,11 @@ def test_abb_offs_and_reltool_with_numbers():
     assert u["line"] == 7 and "Offs(p1, …): offsets are RAPID expressions" in u["why"]
 
 
-def test_kuka_time_block_and_joint_positions_are_reported_not_dropped(tmp_path):
+def test_kuka_time_block_reported_and_joint_positions_through_fk(tmp_path):
     src = (
         "DEF job( )\n  $VEL.CP = 0.05\n  SPTP XHOME\n  SPLINE\n    TIME_BLOCK START\n"
         "    SLIN XP1\n    TIME_BLOCK PART = 40.0\n    SLIN XP2\n    TIME_BLOCK PART = 60.0\n"
-        "    TIME_BLOCK END = 2.0\n  ENDSPLINE\nEND\n"
+        "    TIME_BLOCK END = 2.0\n  ENDSPLINE\n  SPTP {A1 10,A2 -80,A3 80,A4 0,A5 10,A6 0}\nEND\n"
     )
     dat = (
         "DEFDAT job\nDECL E6AXIS XHOME={A1 0,A2 -90,A3 90,A4 0,A5 0,A6 0}\n"
@@ -187,13 +187,29 @@ def test_kuka_time_block_and_joint_positions_are_reported_not_dropped(tmp_path):
     )
     (tmp_path / "job.src").write_text(src)
     (tmp_path / "job.dat").write_text(dat)
-    rep = load_path(tmp_path / "job.src").meta["read_report"]
+    seen = []
+
+    def fk(q):  # a stand-in kinematics that records what it was given [rad]
+        seen.append(np.degrees(q))
+        m = np.eye(4)
+        m[:3, 3] = [1.0 + q[0], 0.0, 0.5]
+        return m
+
+    path = load_path(tmp_path / "job.src", fk=fk)
+    rep = path.meta["read_report"]
     assert rep["records"]["TIME_BLOCK"]["count"] == 4
     lines = {u["record"]: (u["line"], u["why"]) for u in rep["unsupported"]}
     assert lines["TIME_BLOCK"][0] == 5 and "not applied" in lines["TIME_BLOCK"][1]
-    assert lines["SPTP"] == (3, "E6AXIS XHOME is a joint position: not converted")
-    # a program of joint positions only (as twa-pin export writes KRL) says why it has no point
+    # XHOME (declared) and the inline {A1 …} move, in program order around the E6POS moves
+    assert len(path) == 4
+    np.testing.assert_allclose(seen[0], [0, -90, 90, 0, 0, 0])
+    np.testing.assert_allclose(seen[1], [10, -80, 80, 0, 10, 0])
+    np.testing.assert_allclose(path.p[[0, 3], 0], [1.0, 1.0 + math.radians(10)])
+    np.testing.assert_allclose(path.p[1], [0.9, 0.0, 0.5])
+    # without a robot the joint position is an error naming its line, not a dropped move
+    with pytest.raises(PathFileError, match=r"job.src:3: .*forward kinematics"):
+        load_path(tmp_path / "job.src")
+    # a program of joint positions only (as twa-pin export writes KRL) reads them in order
     (tmp_path / "joints.src").write_text("DEF joints( )\n  SPTP XHOME\nEND\n")
     (tmp_path / "joints.dat").write_text(dat.split("DECL E6POS")[0] + "ENDDAT\n")
-    with pytest.raises(PathFileError, match="1 E6AXIS/AXIS joint positions"):
-        load_path(tmp_path / "joints.src")
+    assert len(load_path(tmp_path / "joints.src", fk=fk, speed=0.05)) == 1

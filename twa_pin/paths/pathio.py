@@ -207,7 +207,7 @@ def parse_path(
     elif kind == "abb":
         read_abb(text, pts)
     else:
-        read_kuka(text, pts, companion)
+        read_kuka(text, pts, companion, fk)
     pts.report.format = f"{pts.report.format} ({how})"
     if strict and pts.report.unsupported:
         u = pts.report.unsupported[0]

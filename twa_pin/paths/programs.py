@@ -25,7 +25,9 @@ Formats:
   offsets that are RAPID expressions are not evaluated and the move is reported.
 * **KUKA KRL**: ``E6POS``/``POS``/``FRAME`` data ``{X, Y, Z, A, B, C}`` [mm, deg] with
   ``R = Rz(A)·Ry(B)·Rx(C)``, in the order of the ``LIN``/``PTP``/``CIRC`` motions (``PTP`` =
-  air), or in declaration order for a ``.dat`` without motions; ``$VEL.CP`` [m/s].
+  air), or in declaration order for a ``.dat`` without motions; ``$VEL.CP`` [m/s]. ``E6AXIS``/
+  ``AXIS`` joint positions ``{A1 …, A6 …}`` [deg] (declared or inline; what ``twa-pin export
+  --to krl`` writes) go through the robot's forward kinematics (``fk``), as FANUC's ``J1…Jn``.
 
 Circular motions (``C``, ``MoveC``, ``CIRC``) keep their via and end points as path points (the
 arc through them is not generated) and are reported.
@@ -411,7 +413,8 @@ _KUKA_MOVE = re.compile(
 )
 _KUKA_FIELD = re.compile(r"\b([XYZABC])\s+(" + _NUM + ")", re.I)
 _KUKA_VEL = re.compile(r"\$VEL\.CP\s*=\s*(" + _NUM + ")", re.I)
-_KUKA_AXIS_DECL = re.compile(r"\b(?:DECL\s+)?(E6AXIS|AXIS)\s+(\w+)\s*=\s*\{", re.I)
+_KUKA_AXIS_DECL = re.compile(r"\b(?:DECL\s+)?(E6AXIS|AXIS)\s+(\w+)\s*=\s*\{([^}]*)\}", re.I)
+_KUKA_AXIS_FIELD = re.compile(r"\b(A\d|E\d)\s+(" + _NUM + ")", re.I)
 _KUKA_TIME_BLOCK = re.compile(r"^\s*TIME_BLOCK\s+(START|PART|END)\b", re.I)
 
 
@@ -423,11 +426,35 @@ def _kuka_pose(body: str, source: str, line: int):
     return _pose([f["X"], f["Y"], f["Z"]], rpy_to_matrix(c, b, a))
 
 
-def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadPoints:
+def _kuka_joints(body: str, source: str, line: int, fk, rep):
+    """TCP pose of an ``E6AXIS``/``AXIS`` joint position ``{A1 …, A6 … [, E1 …]}`` [deg]
+    through the robot's forward kinematics ``fk`` (the values are the model's joint angles,
+    as :mod:`twa_pin.export.kuka` writes them); external axes ``E1…`` are ignored, and
+    reported when non-zero."""
+    f = {k.upper(): float(v) for k, v in _KUKA_AXIS_FIELD.findall(body)}
+    axes = sorted((k for k in f if k.startswith("A")), key=lambda k: int(k[1:]))
+    if not axes or axes != [f"A{i + 1}" for i in range(len(axes))]:
+        raise PathFileError(source, line, f"joint position {{{body[:60]}}} lacks A1..An")
+    if fk is None:
+        raise PathFileError(
+            source,
+            line,
+            "E6AXIS/AXIS joint position needs the robot's forward kinematics: give --robot",
+            field="A1",
+        )
+    if any(f[k] != 0.0 for k in f if k.startswith("E")):
+        rep.unsupported_record("E1..E6", line, "external axes ignored", counted=True)
+    m = np.asarray(fk(np.array([f[k] for k in axes]) * _DEG))
+    return m[:3, 3], m[:3, :3]
+
+
+def read_kuka(text: str, pts: ReadPoints, companion: str | None = None, fk=None) -> ReadPoints:
     """Fill ``pts`` from KUKA KRL text (``.src`` and/or ``.dat``; see the module docstring).
 
     Args:
         companion: text of the same-stem ``.dat`` beside a ``.src``, for its declarations.
+        fk: ``q [rad] (n,) -> (4, 4)`` TCP pose, for ``E6AXIS``/``AXIS`` joint positions
+            (declared or inline ``{A1 …}``); ``None``: those are an error naming the line.
     """
     source, rep = pts.source, pts.report
     rep.format = "kuka"
@@ -443,11 +470,11 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
             decls[m.group(2).upper()] = (line, m.group(3))
             if where == "":
                 rep.record(m.group(1).upper(), line)
-    joint_decls = {
-        m.group(2).upper(): m.group(1).upper()
-        for body_text in (companion or "", text)
-        for m in _KUKA_AXIS_DECL.finditer(body_text)
-    }
+    joint_decls: dict[str, tuple[str, int, str]] = {}  # name -> (kind, line, body)
+    for body_text, where in ((companion or "", "dat"), (text, "")):
+        for m in _KUKA_AXIS_DECL.finditer(body_text):
+            line = body_text.count("\n", 0, m.start()) + 1 if where == "" else 0
+            joint_decls[m.group(2).upper()] = (m.group(1).upper(), line, m.group(3))
     feed = None
     for i, raw in enumerate(text.splitlines(), start=1):
         s = raw.split(";", 1)[0]
@@ -479,22 +506,23 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
         else:
             refs = refs[:1]
         for ref in refs:
-            if ref.startswith("{"):
+            if ref.startswith("{") and _KUKA_AXIS_FIELD.search(ref) and "X" not in ref.upper():
+                p, rot = _kuka_joints(ref[1:-1], source, i, fk, rep)
+            elif ref.startswith("{"):
                 p, rot = _kuka_pose(ref[1:-1], source, i)
             else:
                 key = ref.upper()
                 if key not in decls and "X" + key in decls:
                     key = "X" + key
-                if key not in decls:
-                    jkey = key if key in joint_decls else "X" + key
-                    why = (
-                        f"{joint_decls[jkey]} {ref} is a joint position: not converted"
-                        if jkey in joint_decls
-                        else f"position {ref} not declared in the file(s)"
-                    )
+                jkey = key if key in joint_decls else "X" + key
+                if key not in decls and jkey in joint_decls:
+                    p, rot = _kuka_joints(joint_decls[jkey][2], source, i, fk, rep)
+                elif key not in decls:
+                    why = f"position {ref} not declared in the file(s)"
                     rep.unsupported_record(kind, i, why, counted=True)
                     continue
-                p, rot = _kuka_pose(decls[key][1], source, i)
+                else:
+                    p, rot = _kuka_pose(decls[key][1], source, i)
             _add(pts, i, p, rot, feed, "air" if kind.endswith("PTP") else "process", 0)
     if not pts.p:
         for line, body in decls.values():
@@ -503,11 +531,12 @@ def read_kuka(text: str, pts: ReadPoints, companion: str | None = None) -> ReadP
         if pts.p:
             rep.note("no LIN/PTP motion read: the declared positions are used in order")
     if not pts.p:
-        extra = (
-            f" ({len(joint_decls)} E6AXIS/AXIS joint positions, which are not converted)"
-            if joint_decls
-            else ""
-        )
-        raise PathFileError(source, None, f"no E6POS/POS/FRAME position{extra}: no path points")
+        for _kind, line, body in joint_decls.values():
+            p, rot = _kuka_joints(body, source, line, fk, rep)
+            _add(pts, line, p, rot, None, "process", 0)
+        if pts.p:
+            rep.note("no LIN/PTP motion read: the declared joint positions are used in order")
+    if not pts.p:
+        raise PathFileError(source, None, "no E6POS/POS/FRAME/E6AXIS position: no path points")
     rep.frames = "BASE and TOOL on the controller → --part-frame / --tool"
     return pts
