@@ -70,6 +70,33 @@ def test_light_commands_import_no_heavy_package(argv):
     assert out[-1] == "HEAVY:", f"{argv} imported {out[-1]}"
 
 
+def test_top_level_help_loads_neither_numpy_nor_pinocchio():
+    """`twa-pin --help` builds the whole parser (every subcommand's options, `--method`'s and
+    `--start`'s choices) without numpy or Pinocchio (issue 15: `--help` ≤ 1.5× the bare
+    `import pinocchio, numpy`); `solve --help` lists the registered methods."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from twa_pin.cli import main\n"
+        "try:\n"
+        "    main(['--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print('LOADED:' + ','.join(m for m in ('numpy', 'pinocchio') if m in sys.modules))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.stdout.strip().splitlines()[-1] == "LOADED:"
+    helped = subprocess.run(
+        [sys.executable, "-m", "twa_pin.cli", "solve", "--help"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    ).stdout
+    assert "twa, rmrc, augmented" in helped and "global" in helped
+
+
 def test_importing_twa_pin_costs_its_errors_only():
     """Only the errors and the pure-Python display helpers (no numpy, no Pinocchio)."""
     import subprocess

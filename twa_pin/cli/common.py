@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..errors import InputError, quote_name
+
+if TYPE_CHECKING:
+    import numpy as np
 
 EXIT_BAD_INPUT = 2
 EXIT_UNREACHABLE = 3
@@ -20,6 +22,8 @@ EXIT_INTERRUPTED = 130
 
 def parse_floats(text: str, what: str, n: int | None = None) -> np.ndarray:
     """Numbers from ``"a b c"`` or ``"a,b,c"``; :class:`InputError` naming ``what``."""
+    import numpy as np
+
     parts = text.replace(",", " ").split()
     try:
         vals = np.array([float(p) for p in parts])
@@ -67,6 +71,8 @@ def tool_arg(args, scenario=None, robot_name: str = ""):
     """The flange → tool transform of ``--tool`` — a catalogue torch (:func:`resolve_tool`) or
     ``x y z roll pitch yaw`` in the units syntax of :func:`twa_pin.paths.units.parse_pose` —,
     the scenario's, or ``None``; turned so that its z is the free axis of ``--free-axis``."""
+    import numpy as np
+
     from ..paths.pathio import free_axis_rotation
     from ..paths.units import parse_pose
 
@@ -91,6 +97,8 @@ def load_path_arg(args, robot=None):
     ``robot`` (when given) supplies the forward kinematics of joint-representation robot
     positions and the reach that tells a path in the wrong units (exit 2 naming ``--units``).
     """
+    import numpy as np
+
     from ..scenarios import get_scenario
 
     if args.scenario:
@@ -222,6 +230,8 @@ def solve_inputs(args):
 def rapid_indices(path) -> list[int]:
     """Indices of the points reached by a rapid or air move (the reader's motion types): what
     ``twa-pin export`` times time-optimally."""
+    import numpy as np
+
     motion = getattr(path, "motion", None)
     if motion is None:
         return []
@@ -272,6 +282,8 @@ def read_extra(path, result) -> dict:
     """What ``metrics.json`` adds for a path read from a file: the read report and, when the
     path has rapid / air moves, the metrics over the process points only (the speeds of the
     moves *into* process points)."""
+    import numpy as np
+
     out = {}
     if path.meta.get("read_report"):
         out["read_report"] = path.meta["read_report"]
@@ -344,11 +356,32 @@ def write_outputs(
     return files
 
 
+class MethodChoices:
+    """``--method``'s choices: the registered methods (:func:`twa_pin.twa.solvers.method_names`,
+    read when argparse checks a value or formats a subcommand's help, not when the parser is
+    built: ``twa-pin --help`` loads no numpy) and ``extra``."""
+
+    def __init__(self, extra: tuple[str, ...] = ()):
+        self.extra = tuple(extra)
+
+    def _names(self) -> tuple[str, ...]:
+        from ..twa.solvers import method_names
+
+        return (*method_names(), *self.extra)
+
+    def __iter__(self):
+        return iter(self._names())
+
+    def __contains__(self, name) -> bool:
+        return name in self._names()
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+
 def add_solve_options(p: argparse.ArgumentParser, extra_methods: tuple[str, ...] = ()) -> None:
     """The options ``solve``, ``adapt`` and ``map`` share; ``extra_methods`` are added to
     ``--method``'s choices (``solve``'s ``global``, #16)."""
-    from ..twa.solvers import method_names
-
     p.add_argument("--robot", help="catalogue name (twa-pin robots) or URDF/DH file")
     p.add_argument(
         "--tool",
@@ -416,7 +449,13 @@ def add_solve_options(p: argparse.ArgumentParser, extra_methods: tuple[str, ...]
         action="store_true",
         help="the file's i,j,k points from the tool tip to the spindle (classic APT): flip it",
     )
-    p.add_argument("--method", default="twa", choices=(*method_names(), *extra_methods))
+    p.add_argument(
+        "--method",
+        default="twa",
+        choices=MethodChoices(extra_methods),
+        metavar="METHOD",  # a metavar: argparse would list the choices when the parser is built
+        help="%(choices)s [default: %(default)s]",
+    )
     p.add_argument("--w", help="joint-limit weights (1 or n numbers) [default 0.01]")
     p.add_argument("--k", help="singularity weights (1 or n numbers) [default 0]")
     p.add_argument("--q0", help="start posture (n numbers, rad)")
@@ -428,7 +467,7 @@ def add_solve_options(p: argparse.ArgumentParser, extra_methods: tuple[str, ...]
 
 def add_start_option(parser: argparse.ArgumentParser) -> None:
     """``--start seed|turn|global|best`` (thesis §7.3; :mod:`twa_pin.planning.start_posture`)."""
-    from ..planning.start_posture import STARTS
+    from ..planning.choices import STARTS
 
     parser.add_argument(
         "--start",

@@ -9,8 +9,6 @@ or that the search found nothing better than the printed ones.
 
 from __future__ import annotations
 
-import numpy as np
-
 from .common import say, write_outputs
 
 
@@ -23,6 +21,7 @@ def register(sub) -> None:
 
 def demo_table(rows: list[tuple[str, dict]]) -> str:
     """Side-by-side markdown table of metrics dicts (one column per method)."""
+    import numpy as np
 
     def fmt(v, spec):
         return "n/a" if v is None else format(v, spec)
@@ -48,6 +47,8 @@ def demo_table(rows: list[tuple[str, dict]]) -> str:
 
 def adapted_note(w0, k0, w, k, improved: bool) -> str:
     """One line: the weights the self-adaptation changed, or that it found nothing better."""
+    import numpy as np
+
     if not improved:
         return "self-adaptation: no better weights found; twa_adapted reruns the printed ones"
     w0, k0 = np.broadcast_to(w0, np.shape(w)), np.broadcast_to(k0, np.shape(k))

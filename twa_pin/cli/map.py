@@ -22,10 +22,12 @@ from __future__ import annotations
 import io
 import math
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..errors import InputError, UnreachablePoint
+
+if TYPE_CHECKING:
+    import numpy as np
 
 NPZ_FILE = "redundancy_map.npz"
 #: Largest map computed (path points x psi samples): 20 million cells, a few GB at most.
@@ -35,7 +37,7 @@ SUMMARY_FILE = "map.json"
 
 def register(subparsers) -> None:
     """Add the ``map`` subcommand (picked up by :func:`twa_pin.cli.build_parser`)."""
-    from ..planning.redundancy_map import FIELDS
+    from ..planning.choices import MAP_FIELDS as FIELDS
     from .common import add_progress_options, add_solve_options
 
     p = subparsers.add_parser("map", help="redundancy map over path index x spin psi")
@@ -51,6 +53,8 @@ def register(subparsers) -> None:
 
 
 def _npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    import numpy as np
+
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     return buf.getvalue()
@@ -89,6 +93,8 @@ def cmd_map(args) -> int:
 def _map(args, robot, path, q0, overrides, run, phases) -> list:
     """The map's computation and files into ``run``'s staging folder; returns the summary
     line then the files written."""
+    import numpy as np
+
     from ..files import atomic_write_bytes
     from ..planning.planner import plan_global
     from ..planning.redundancy_map import redundancy_map, trajectory_psi

@@ -12,10 +12,19 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import FileFormatError, InputError, quote_name
-from ..twa.output import read_joints_csv  # noqa: F401  (part of this module's API: load_solved)
+
+
+def __getattr__(name: str):
+    """``read_joints_csv`` (part of this module's API, with :func:`load_solved`) is
+    :func:`twa_pin.twa.output.read_joints_csv`, imported on first use: building the parser
+    (``twa-pin --help``) loads no numpy."""
+    if name == "read_joints_csv":
+        from ..twa.output import read_joints_csv
+
+        return read_joints_csv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 RUN_FILE = "run.json"
 PATH_FILE = "path.csv"
@@ -34,6 +43,8 @@ def read_run_record(run_file: str | Path) -> dict:
             missing or of the wrong type.
         InputError: the robot file changed since the run (SHA-256 mismatch).
     """
+    import numpy as np
+
     from ..files import MAX_RUN_BYTES, parse_json, read_bounded
 
     run_file = Path(run_file)
@@ -81,6 +92,8 @@ def read_run_record(run_file: str | Path) -> dict:
 
 def load_solved(out_dir: str | Path):
     """Robot and Result of a solved folder (see the module docstring)."""
+    import numpy as np
+
     from ..model.robot import load_robot
     from ..paths.pathio import load_path
     from ..twa.evaluate import evaluate_trajectory
@@ -92,6 +105,8 @@ def load_solved(out_dir: str | Path):
         run["robot"], tool=tool, flange=run.get("flange"), package_map=run.get("package_map")
     )
     path = load_path(out_dir / PATH_FILE)
+    from ..twa.output import read_joints_csv
+
     t, q = read_joints_csv(out_dir / JOINTS_FILE)
     if len(t) != len(path):
         raise InputError(f"{out_dir}: joints.csv has {len(t)} rows, path.csv {len(path)} points")

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
 from ..errors import InputError, Interrupted, UnreachablePoint
 from .cell import add_cell_options, cell_outputs, clearance_task, load_cell, write_cell_record
 from .common import (
@@ -82,6 +80,8 @@ def _follow(robot, path, q0, overrides, run, args, task):
 
 
 def cmd_solve(args) -> int:
+    import numpy as np
+
     from ..rundir import RunDir, held_signals
 
     phases = Phases(getattr(args, "verbose", False))

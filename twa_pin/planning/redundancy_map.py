@@ -27,11 +27,12 @@ from ..model.kinematics import tcp_pose
 from ..model.robot import Robot
 from ..paths.toolpath import ToolPath
 from ..twa.result import Result
+from .choices import MAP_FIELDS
 from .planner import build_ladder
 
 __all__ = ["FIELDS", "RedundancyMap", "redundancy_map", "trajectory_psi"]
 
-FIELDS = ("feasible", "limit_distance", "ps", "mom")
+FIELDS = MAP_FIELDS  # the names live in .choices (the parser reads them, numpy-free)
 
 
 @dataclass

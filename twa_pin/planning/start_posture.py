@@ -47,6 +47,7 @@ from ..errors import InputError, TwaPinError, UnreachablePoint
 from ..model.robot import Robot, wrap_to_limits
 from ..paths.toolpath import ToolPath
 from ..twa.result import Result
+from .choices import STARTS
 
 __all__ = [
     "STARTS",
@@ -62,8 +63,6 @@ __all__ = [
     "start_posture_run",
 ]
 
-#: Values of ``start`` (``twa-pin solve --start``).
-STARTS = ("seed", "turn", "global", "best")
 #: Candidates closer than this in minimum distance to the limits tie [rad].
 TIE_DISTANCE = 0.02
 #: Relative tolerance under which two minimum ω_mom tie.
