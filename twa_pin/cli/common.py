@@ -531,14 +531,43 @@ def progress_bar(args, total: int | None, desc: str, unit: str = "point"):
     return tqdm(total=total, desc=desc, unit=unit, disable=disable, file=sys.stderr, leave=False)
 
 
+def _reset_peak_rss() -> bool:
+    """Reset the process's peak RSS (Linux: ``5`` into ``/proc/self/clear_refs``) so the next
+    :func:`_peak_rss_mib` is the peak of what follows; ``False`` where that is not possible."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _peak_rss_mib() -> float:
+    """Peak RSS [MiB]: ``VmHWM`` of ``/proc/self/status`` (since the last reset), else the
+    process's ``ru_maxrss`` (since it started)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024  # kB → MiB
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB → MiB
+
+
 class Phases:
     """Times the phases of a command: ``with phases("solve"): ...``; with ``verbose`` each
-    phase prints ``phase <name>: <cpu> s CPU (user+sys of this process), <wall> s wall`` to
-    stderr when it ends, and :meth:`summary` the total."""
+    phase prints ``phase <name>: <cpu> s CPU (user+sys of this process), <wall> s wall, peak
+    RSS <m> MiB`` to stderr when it ends — the peak of that phase alone where the kernel lets
+    the peak be reset (Linux), else of the process so far (the line says which) — and
+    :meth:`summary` the total."""
 
     def __init__(self, verbose: bool):
         self.verbose = verbose
         self.times: dict[str, tuple[float, float]] = {}
+        self.peaks: dict[str, float] = {}
 
     def __call__(self, name: str):
         import contextlib
@@ -546,6 +575,7 @@ class Phases:
 
         @contextlib.contextmanager
         def phase():
+            own = self.verbose and _reset_peak_rss()
             c0, w0 = time.process_time(), time.perf_counter()
             try:
                 yield
@@ -554,13 +584,14 @@ class Phases:
                 old = self.times.get(name, (0.0, 0.0))
                 self.times[name] = (old[0] + cpu, old[1] + wall)
                 if self.verbose:
-                    import resource
                     import sys
 
-                    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB → MiB
+                    rss = _peak_rss_mib()
+                    self.peaks[name] = max(rss, self.peaks.get(name, 0.0))
+                    whose = "of this phase" if own else "of the process so far"
                     print(
                         f"phase {name}: {cpu:.3f} s CPU (user+sys of this process), "
-                        f"{wall:.3f} s wall, peak RSS of the process so far {rss:.0f} MiB",
+                        f"{wall:.3f} s wall, peak RSS {whose} {rss:.0f} MiB",
                         file=sys.stderr,
                         flush=True,
                     )

@@ -295,18 +295,30 @@ def write_path_csv(path, toolpath: ToolPath, *, with_time: bool = True) -> None:
     """
     if not isinstance(toolpath, ToolPath):
         raise InputError(f"write_path_csv needs a ToolPath, got {type(toolpath).__name__}")
-    cols = [toolpath.p, toolpath.e] + ([toolpath.t[:, None]] if with_time else [])
-    table = np.hstack(cols)
-    header = "x,y,z,i,j,k" + (",t" if with_time else "")
-    lines = [
-        f"# twa_pin tool path '{toolpath.name}': metres, seconds, base frame",
-        "# units: m",
-        header,
-    ]
-    lines += [",".join(f"{v:.17g}" for v in row) for row in table]
-    from ..files import atomic_write_text  # written whole or not at all
+    from ..files import atomic_write_chunks  # written whole or not at all
 
-    atomic_write_text(path, "\n".join(lines) + "\n")
+    header = "x,y,z,i,j,k" + (",t" if with_time else "")
+    head = (
+        f"# twa_pin tool path '{toolpath.name}': metres, seconds, base frame\n"
+        f"# units: m\n{header}\n"
+    )
+    atomic_write_chunks(path, _path_csv_chunks(toolpath, head, with_time))
+
+
+def _path_csv_chunks(toolpath: ToolPath, head: str, with_time: bool, rows: int = 20_000):
+    """The text of :func:`write_path_csv` in pieces of ``rows`` rows (``head`` first), so a
+    million-point path never exists as one string or one ``(N, 7)`` table; one ``%``-format
+    per piece (``%.17g`` is ``f"{v:.17g}"``)."""
+    yield head
+    width = 7 if with_time else 6
+    row_fmt = ",".join(["%.17g"] * width) + "\n"
+    for start in range(0, len(toolpath), rows):
+        stop = start + rows
+        cols = [toolpath.p[start:stop], toolpath.e[start:stop]]
+        if with_time:
+            cols.append(toolpath.t[start:stop, None])
+        block = np.hstack(cols)
+        yield (row_fmt * len(block)) % tuple(block.ravel().tolist())
 
 
 # --------------------------------------------------------------------------- reading bytes

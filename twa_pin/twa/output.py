@@ -36,8 +36,9 @@ def _csv_chunks(result: Result, rows_per_chunk: int = 20_000):
     yield "t," + ",".join(f"q{i + 1}" for i in range(n)) + "\n"
     for start in range(0, len(result), rows_per_chunk):
         stop = start + rows_per_chunk
-        rows = np.column_stack([result.t[start:stop], result.q[start:stop]]).tolist()
-        yield "".join(",".join(map(repr, row)) + "\n" for row in rows)
+        block = np.column_stack([result.t[start:stop], result.q[start:stop]])
+        row_fmt = ",".join(["%r"] * block.shape[1]) + "\n"  # %r of a float is its repr
+        yield (row_fmt * len(block)) % tuple(block.ravel().tolist())
 
 
 def joints_csv(result: Result) -> str:

@@ -98,6 +98,21 @@ class Result:
             return np.zeros_like(self.q)
         return np.gradient(self.q, self.t, axis=0)
 
+    def qd_blocks(self, rows: int = 65_536):
+        """:attr:`qd` in consecutive blocks of at most ``rows`` points: ``(start, (m, n))``
+        pairs, each block a new array equal to ``self.qd[start:start + m]`` (the same
+        ``np.gradient`` formula on the block and its two neighbours), so a long trajectory's
+        speeds are reduced without one ``(N, n)`` array [rad/s]."""
+        n_points = len(self)
+        if n_points < 2:
+            yield 0, np.zeros_like(self.q)
+            return
+        for start in range(0, n_points, rows):
+            stop = min(start + rows, n_points)
+            lo, hi = max(start - 1, 0), min(stop + 1, n_points)  # hi - lo >= 2
+            grad = np.gradient(self.q[lo:hi], self.t[lo:hi], axis=0)
+            yield start, grad[start - lo : start - lo + (stop - start)]
+
     def distance_to_limits(self) -> np.ndarray:
         """Signed distance of each joint to its nearer limit, shape ``(N, n)`` (> 0 inside)."""
         return np.minimum(self.q - self.lower, self.upper - self.q)
@@ -114,9 +129,20 @@ class Result:
             speed_limit: joint-speed bound(s) [rad/s]; when given, ``within_speed_limits``
                 is reported.
         """
-        qd = self.qd
-        np.abs(qd, out=qd)  # one (N, n) array for the speeds, no second copy
-        dist_min = min(float(np.min(self.q - self.lower)), float(np.min(self.upper - self.q)))
+        # speeds and limit distances block by block: no (N, n) temporary for a long path
+        speed_max = np.zeros(self.q.shape[1])
+        dist_min = math.inf
+        within_speed = True
+        bound = None
+        if speed_limit is not None:
+            bound = np.broadcast_to(np.asarray(speed_limit, dtype=float), (self.q.shape[1],))
+        for start, qd in self.qd_blocks():
+            np.abs(qd, out=qd)
+            np.maximum(speed_max, qd.max(axis=0), out=speed_max)
+            if bound is not None:
+                within_speed = within_speed and bool(np.all(qd <= bound[None, :] + 1e-12))
+            q = self.q[start : start + len(qd)]
+            dist_min = min(dist_min, float(np.min(q - self.lower)), float(np.min(self.upper - q)))
         out = {
             "robot": self.robot,
             "method": self.method,
@@ -130,8 +156,8 @@ class Result:
             "min_omega_mom": _num(np.min(self.mom)),
             "max_omega_cond": _num(np.max(self.cond)),
             "max_omega_ps": _num(np.max(self.ps)),
-            "max_joint_speed": _num(qd.max()),
-            "max_joint_speed_per_joint": _list(qd.max(axis=0)),
+            "max_joint_speed": _num(speed_max.max()),
+            "max_joint_speed_per_joint": _list(speed_max),
             "mean_position_error": _num(np.mean(self.pos_error)),
             "max_position_error": _num(np.max(self.pos_error)),
             "mean_tilt_error": _num(np.mean(self.tilt_error)),
@@ -143,10 +169,9 @@ class Result:
             "wall_time": float(self.wall_time),
             "events": list(self.events),
         }
-        if speed_limit is not None:
-            bound = np.broadcast_to(np.asarray(speed_limit, dtype=float), (self.q.shape[1],))
+        if bound is not None:
             out["speed_limit"] = _list(bound)
-            out["within_speed_limits"] = bool(np.all(qd <= bound[None, :] + 1e-12))
+            out["within_speed_limits"] = within_speed
         return out
 
     def truncated(self, stop: int) -> Result:

@@ -436,11 +436,12 @@ def plot_joint_velocities(
             raise InputError(f"speed_limit: expected a scalar or {n} values") from None
     fig = _new_figure(-(-n // max(1, ncols)))
     axes = _grid(fig, n, ncols)
+    speeds = [r.qd for r in items]  # Result.qd is computed on each access: once per result
     for j, ax in enumerate(axes):
         scale = np.degrees(1.0) if (rev[j] and degrees) else 1.0
         unit = ("deg/s" if degrees else "rad/s") if rev[j] else "m/s"
-        for r, label in zip(items, names, strict=True):
-            _line(ax, r.t, r.qd[:, j] * scale, lw=1.2, label=label)
+        for r, qd, label in zip(items, speeds, names, strict=True):
+            _line(ax, r.t, qd[:, j] * scale, lw=1.2, label=label)
         if bound is not None:
             for sign in (1.0, -1.0):
                 ax.axhline(sign * bound[j] * scale, color="tab:red", ls="--", lw=0.8)
