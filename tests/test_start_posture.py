@@ -176,3 +176,32 @@ def test_best_start_run_finishes_the_winner_exactly(tilted):
     assert comp.total_points == (len(path) if stop is None else stop)
     with pytest.raises(InputError):
         score_stop(path, "nope")
+
+
+def test_pruning_keeps_the_best_and_marks_the_abandoned(tilted):
+    """solve's search abandons a candidate once its distance to the limits so far is below
+    the best complete, within-limits candidate's minus the tie distance (rule 3 can only get
+    worse): the best is the one full scoring picks, and an abandoned candidate's row says
+    complete: False, fewer points, and why."""
+    from twa_pin.planning import start_posture as sp
+
+    sc = get_scenario("m710_rectangle_perp")  # its global start leaves the limits early
+    robot, path, opts = sc.make_robot(), sc.full_path(), sc.follow_options()
+    full = compare_start_postures(robot, path, score_on="first_turn", **opts)
+    pruned = compare_start_postures(robot, path, score_on="first_turn", prune=True, **opts)
+    assert pruned.best == full.best
+    assert any("already behind" in c.note for c in pruned.candidates)
+    for a, b in zip(full.candidates, pruned.candidates, strict=True):
+        assert a.name == b.name
+        if "already behind" in b.note:
+            best_d = full.get(full.best).metrics["min_distance_to_limits"]
+            assert b.metrics["complete"] is False
+            assert len(b.result) < len(a.result)
+            assert a.metrics["min_distance_to_limits"] < best_d - sp.TIE_DISTANCE
+        else:
+            np.testing.assert_array_equal(a.result.q, b.result.q)
+    # a hand-made bound above every distance abandons the run after its first chunk
+    robot, path, _ = tilted
+    seed = sp.start_posture(robot, path, "seed")
+    res, note, run, cut = sp._run_pruned(robot, path, seed, {"method": "twa"}, None, 10.0)
+    assert cut and run.done == min(sp.PRUNE_CHUNK, len(path)) and "already behind" in note

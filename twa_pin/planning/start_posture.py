@@ -29,8 +29,12 @@ TWA run (it reuses the
 with the closed-form IK of Pieper arms (about a second), slow with numeric IK (UR5, Panda, any
 URDF), so ``"best"`` includes it only where :func:`twa_pin.model.ik.supports_analytic_ik` holds
 (``include_global="auto"``). ``twa-pin solve`` (:func:`best_start_run`) scores on the first
-turn only and finishes the winner's run instead of starting it again: about one run of the
-path more than the winner's own (three first turns + the rest of one), plus the global plan.
+turn only, finishes the winner's run instead of starting it again, and abandons a candidate
+as soon as it cannot win (``prune``: its distance to the limits so far is already below the
+best complete, within-limits candidate's minus the tie distance — a minimum only falls as the
+run goes on, so rule 3 is already lost; the best is the one full scoring picks): at most one
+run of the path more than the winner's own (three first turns + the rest of one), plus the
+global plan, which on the saddle weld is two thirds of the search.
 """
 
 from __future__ import annotations
@@ -261,17 +265,69 @@ def _run(robot, path, q0, overrides, stop: int | None = None):
     return run.result(), "", run
 
 
-def _candidate(name, robot, path, q0, overrides, t0, note="", stop=None) -> StartCandidate:
-    res, why, run = _run(robot, path, q0, overrides, stop)
+#: Points a candidate is advanced by between two checks of :func:`_run_pruned`.
+PRUNE_CHUNK = 128
+
+
+def _run_pruned(robot, path, q0, overrides, stop, bound: float):
+    """:func:`_run`, abandoned as soon as the trajectory's distance to the limits so far is
+    below ``bound`` [rad] (the best complete, within-limits candidate's minus
+    :data:`TIE_DISTANCE`): the minimum distance can only fall as the run goes on, so such a
+    candidate loses on rule 3 whatever follows. ``(result, note, run, pruned)``."""
+    from ..twa.follow import FollowRun
+
+    run = FollowRun(robot, path, q0, **overrides)
+    end = len(path) if stop is None else min(int(stop), len(path))
+    lo, hi = robot.lower, robot.upper
+    while run.done < end and run.stopped is None:
+        a = run.done
+        run.advance(min(a + PRUNE_CHUNK, end))
+        q = run.records.q[a : run.done]
+        if len(q) and min(float(np.min(q - lo)), float(np.min(hi - q))) < bound:
+            res = run.result()
+            return res, f"not scored past point {run.done}: already behind on distance", run, True
+    if run.stopped is not None:
+        return run.stopped.partial, f"stopped at point {run.stopped.index}", run, False
+    return run.result(), "", run, False
+
+
+def _candidate(
+    name, robot, path, q0, overrides, t0, note="", stop=None, bound=None
+) -> StartCandidate:
+    """One scored candidate; with ``bound`` (a distance to the limits [rad]) its run is
+    abandoned once it cannot win (:func:`_run_pruned`) and its metrics say ``complete:
+    False``."""
+    if bound is None:
+        res, why, run = _run(robot, path, q0, overrides, stop)
+        pruned = False
+    else:
+        res, why, run, pruned = _run_pruned(robot, path, q0, overrides, stop, bound)
+    metrics = res.metrics() if res is not None and len(res) else {}
+    if pruned:
+        metrics["complete"] = False
     return StartCandidate(
         name,
         np.asarray(q0, dtype=float).copy(),
         res,
-        res.metrics() if res is not None and len(res) else {},
+        metrics,
         "; ".join(x for x in (note, why) if x),
         time.perf_counter() - t0,
         run,
     )
+
+
+def _prune_bound(cands: list[StartCandidate], prune: bool) -> float | None:
+    """The distance [rad] below which a later candidate cannot win: the best complete,
+    within-limits candidate's minimum distance minus :data:`TIE_DISTANCE` (``None``: none
+    such yet, or ``prune`` off)."""
+    if not prune:
+        return None
+    good = [
+        float(c.metrics["min_distance_to_limits"])
+        for c in cands
+        if c.metrics and c.metrics["complete"] and c.metrics["within_limits"]
+    ]
+    return max(good) - TIE_DISTANCE if good else None
 
 
 #: Values of ``score_on`` of :func:`compare_start_postures`.
@@ -338,6 +394,7 @@ def compare_start_postures(
     global_points: int = 200,
     global_psi_step: float = math.radians(10.0),
     score_on: str = "path",
+    prune: bool = False,
     **follow_overrides,
 ) -> StartComparison:
     """Score the ``seed``, ``turn`` and ``global`` starts (and ``given`` = ``q0``) by the TWA
@@ -356,6 +413,11 @@ def compare_start_postures(
         global_points: most path points the global plan of the ``global`` start uses.
         global_psi_step: its ψ step [rad].
         score_on: ``"path"`` (the whole path) or ``"first_turn"``.
+        prune: abandon a candidate's run as soon as it cannot be the best (its distance to
+            the limits so far already below the best complete, within-limits candidate's
+            minus :data:`TIE_DISTANCE`, rule 3; :func:`_run_pruned`). The best is the same as
+            without; the abandoned candidates' rows say ``complete: False`` and how far they
+            were scored. ``twa-pin solve`` prunes; the reproduced tables do not.
         **follow_overrides: :class:`twa_pin.twa.follow.Settings` fields for every TWA run
             (``w``, ``q_ref``, ``k`` …; ``method`` defaults to ``"twa"``).
 
@@ -388,7 +450,10 @@ def compare_start_postures(
         cands.append(_missing("turn", "the seed run stops before one turn", t0))
     else:
         q_turn = wrap_to_limits(robot, seed_res.q[stop])
-        cands.append(_candidate("turn", robot, path, q_turn, overrides, t0, stop=stop_at))
+        bound = _prune_bound(cands, prune)
+        cands.append(
+            _candidate("turn", robot, path, q_turn, overrides, t0, stop=stop_at, bound=bound)
+        )
     if _include_global(robot, include_global):
         t0 = time.perf_counter()
         try:
@@ -398,13 +463,19 @@ def compare_start_postures(
         except TwaPinError as exc:
             cands.append(_missing("global", f"planner: {str(exc)[:80]}", t0))
         else:
-            cands.append(_candidate("global", robot, path, q_glob, overrides, t0, stop=stop_at))
+            bound = _prune_bound(cands, prune)
+            cands.append(
+                _candidate("global", robot, path, q_glob, overrides, t0, stop=stop_at, bound=bound)
+            )
     else:
         cands.append(_missing("global", "not run (numeric IK: slow)", time.perf_counter()))
     if q0 is not None:
         t0 = time.perf_counter()
         q_given = robot.check_q(q0, "q0")
-        cands.append(_candidate("given", robot, path, q_given, overrides, t0, stop=stop_at))
+        bound = _prune_bound(cands, prune)
+        cands.append(
+            _candidate("given", robot, path, q_given, overrides, t0, stop=stop_at, bound=bound)
+        )
     scored = len(path) if stop_at is None else stop_at
     best = pick_best(cands, robot.reach_note(path.p[0]))
     return StartComparison(cands, best, scored, {"scored_points": scored})
@@ -440,7 +511,13 @@ def best_start_run(
     (``score_on="first_turn"``) and the winner's run is finished from there, so the search
     costs about one run of the path more than the winner's own run (plus the global plan)."""
     comp = compare_start_postures(
-        robot, path, q0, include_global=include_global, score_on="first_turn", **follow_overrides
+        robot,
+        path,
+        q0,
+        include_global=include_global,
+        score_on="first_turn",
+        prune=True,
+        **follow_overrides,
     )
     best = comp.get(comp.best)
     run = best.run
