@@ -297,7 +297,7 @@ def run_batch(
         scheduler: ``None``: local processes; a Dask scheduler address
             (``"tcp://host:8786"``), a ``dask.distributed.Client`` or a cluster object.
         workers: local processes (default: ``os.cpu_count()``); ignored with ``scheduler``.
-        progress: show a tqdm progress bar.
+        progress: show a tqdm progress bar on stderr.
 
     Returns:
         A :class:`BatchResult`.
@@ -307,9 +307,19 @@ def run_batch(
     """
     specs = [asdict(as_job(j, i)) for i, j in enumerate(jobs)]
     t0 = time.perf_counter()
-    from tqdm.auto import tqdm
+    import sys
 
-    bar = tqdm(total=len(specs), disable=not progress, desc="twa-pin batch", unit="job")
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=len(specs),
+        # kept in a pipe (not a TTY): tests/test_signals.py waits for its "1/4" before it
+        # interrupts the workers; `--quiet` turns it off
+        disable=not progress,
+        desc="twa-pin batch",
+        unit="job",
+        file=sys.stderr,
+    )
     rows: list[dict | None] = [None] * len(specs)
     try:
         if scheduler is None:

@@ -474,6 +474,7 @@ def dynamic_adapt(
     c_joint: ArrayLike | float = 0.0,
     c_sing: ArrayLike | float = 0.0,
     max_rounds: int = 6,
+    progress: bool = False,
 ) -> DynamicAdaptation:
     """Algorithm 6.1: dynamic adaptation of ``w`` and ``k`` along ``task.path``.
 
@@ -491,6 +492,7 @@ def dynamic_adapt(
         c_joint: starting ``c_joint`` (scalar or ``(N,)``; default 0, eq. 6.13).
         c_sing: starting ``c_sing`` (scalar or ``(N,)``; default 0, eq. 6.14).
         max_rounds: most TWA runs (including the first).
+        progress: a tqdm bar of the runs on stderr (only when it is a terminal).
 
     Returns:
         A :class:`DynamicAdaptation`; on ``KeyboardInterrupt``, the best run so far, marked
@@ -511,6 +513,12 @@ def dynamic_adapt(
     message = ""
     # below this c_sing no longer lowers k (the floor at 0); without a floor it always does
     kmin = {"c_sing": -p.m / p.s if p.k_floor >= 0 else -math.inf}
+    import sys
+
+    from tqdm import tqdm
+
+    shown = bool(progress) and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+    bar = tqdm(total=int(max_rounds), desc="dynamic adaptation", unit="run", disable=not shown)
     try:
         for number in range(int(max_rounds)):
             adapter = WeightsAdapter(task.robot, n_pts, p, cj, cs)
@@ -520,6 +528,7 @@ def dynamic_adapt(
             except UnreachablePoint as exc:
                 res, complete = exc.partial, False
             runs.append((res, complete, cj.copy(), cs.copy()))
+            bar.update()
             metrics = res.metrics() if res is not None and len(res) else {}
             problem, idx = (
                 _problem(res, req, complete) if res is not None and len(res) else ("limits", 0)
@@ -553,6 +562,8 @@ def dynamic_adapt(
     except KeyboardInterrupt:
         interrupted = True
         message = f"interrupted after {len(runs)} completed runs: the best run so far is kept"
+    finally:
+        bar.close()
     if not runs:
         return DynamicAdaptation(None, cj, cs, rounds, 0, False, p, req, interrupted,
                                  message or "interrupted before the first run")  # fmt: skip

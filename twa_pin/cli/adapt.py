@@ -44,7 +44,19 @@ def register(subparsers) -> None:
                    help="dynamic: joint speed requirement [deg/s] [45]")  # fmt: skip
     p.add_argument("--max-ps", type=float, default=20.0,
                    help="dynamic: omega_ps requirement [20]")  # fmt: skip
-    p.add_argument("--no-progress", "-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--no-progress",
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress bar (it is off anyway without a TTY)",
+    )
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="print the CPU and wall time of each phase (to stderr)",
+    )
     p.set_defaults(func=cmd_adapt)
 
 
@@ -92,9 +104,11 @@ def cmd_adapt(args) -> int:
     from ..files import atomic_write_text
     from ..rundir import RunDir, held_signals
     from ..twa.output import write_json
-    from .common import EXIT_NOT_ADAPTED, limit_warning, say, write_outputs
+    from .common import EXIT_NOT_ADAPTED, Phases, limit_warning, say, write_outputs
 
-    task, robot = _task(args)
+    phases = Phases(getattr(args, "verbose", False))
+    with phases("inputs (scenario/path, robot)"):
+        task, robot = _task(args)
     with RunDir(args.out, args.force, "adapt") as run:
         out = run.path
         files = []
@@ -103,13 +117,14 @@ def cmd_adapt(args) -> int:
             from ..adapt.self_adaptation import self_adapt
 
             joints = _joints(args.joints, robot.n)
-            sa = self_adapt(
-                task,
-                joints=joints,
-                rounds=args.rounds,
-                lsm=LSMSettings(max_evals=args.max_evals),
-                progress=not args.no_progress,
-            )
+            with phases("self-adaptation (every TWA trial)"):
+                sa = self_adapt(
+                    task,
+                    joints=joints,
+                    rounds=args.rounds,
+                    lsm=LSMSettings(max_evals=args.max_evals),
+                    progress=not args.no_progress,
+                )
             result, interrupted, message = sa.result, sa.interrupted, sa.message
             extra = {"adaptation": sa.as_dict()}
             success = sa.improved
@@ -126,15 +141,17 @@ def cmd_adapt(args) -> int:
         else:
             from ..adapt.dynamic import DynamicParams, Requirements, dynamic_adapt
 
-            da = dynamic_adapt(
-                task,
-                params=DynamicParams(beta_th=math.radians(args.beta_th)),
-                requirements=Requirements(
-                    max_ps=args.max_ps, max_speed=math.radians(args.max_speed)
-                ),
-                window=args.window,
-                max_rounds=args.max_rounds,
-            )
+            with phases("dynamic adaptation (every TWA run)"):
+                da = dynamic_adapt(
+                    task,
+                    params=DynamicParams(beta_th=math.radians(args.beta_th)),
+                    requirements=Requirements(
+                        max_ps=args.max_ps, max_speed=math.radians(args.max_speed)
+                    ),
+                    window=args.window,
+                    max_rounds=args.max_rounds,
+                    progress=not args.no_progress,
+                )
             result, interrupted, message = da.result, da.interrupted, da.message
             extra = {"adaptation": da.as_dict()}
             success = da.met
@@ -144,7 +161,7 @@ def cmd_adapt(args) -> int:
                 if da.result is not None:
                     files.append(atomic_write_text(out / "weights_profile.csv", da.profile_csv()))
                 files.append(write_json(out / "rounds.json", da.as_dict()))
-        with held_signals():
+        with phases("outputs (CSV, JSON, plots)"), held_signals():
             if result is not None:
                 if interrupted:
                     extra["interrupted"] = True
@@ -165,4 +182,5 @@ def cmd_adapt(args) -> int:
         warning = limit_warning(result)
         if warning:
             say(f"warning: {warning}")
+    phases.summary()
     return 0 if success else EXIT_NOT_ADAPTED

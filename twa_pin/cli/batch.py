@@ -96,13 +96,20 @@ def cmd_batch(args) -> int:
     from ..batch import run_batch
     from ..errors import Interrupted
     from ..rundir import RunDir, held_signals
+    from .common import Phases
 
-    jobs = load_jobs(args.file)
+    phases = Phases(getattr(args, "verbose", False))
+    with phases("reading the jobs"):
+        jobs = load_jobs(args.file)
     with RunDir(args.out, args.force, "batch") as run:
         try:
-            res = run_batch(
-                jobs, scheduler=args.scheduler, workers=args.workers, progress=not args.no_progress
-            )
+            with phases("running the jobs (this process's CPU: the workers' is not counted)"):
+                res = run_batch(
+                    jobs,
+                    scheduler=args.scheduler,
+                    workers=args.workers,
+                    progress=not args.no_progress,
+                )
         except Interrupted as exc:  # workers stopped; the rows finished so far are kept
             if exc.partial is not None and exc.partial.rows:
                 with held_signals():
@@ -119,7 +126,7 @@ def cmd_batch(args) -> int:
             files = run.commit()
     print(
         f"twa-pin batch: {len(res.rows)} jobs, {len(res.rows) - res.failed} ok, "
-        f"{res.failed} failed, {res.wall_time:.2f} s",
+        f"{res.failed} failed, {res.wall_time:.2f} s wall for the jobs",
         flush=True,
     )
     for r in res.rows:
@@ -127,6 +134,7 @@ def cmd_batch(args) -> int:
             print(f"  job {r['job']} ({r.get('name')}): {r['error_type']}: {r['error']}")
     for f in files:
         print(f"wrote {f}")
+    phases.summary()
     return EXIT_SOME_FAILED if res.failed else 0
 
 
@@ -138,5 +146,17 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=int, help="local worker processes [CPU count]")
     p.add_argument("--out", required=True, help="output folder (batch.csv)")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--no-progress",
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress bar",
+    )
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="print the CPU and wall time of each phase (to stderr)",
+    )
     p.set_defaults(func=cmd_batch)

@@ -488,10 +488,12 @@ def resolve_start(args, robot, path, q0, overrides: dict):
     return resolve_start_run(args, robot, path, q0, overrides)[0]
 
 
-def resolve_start_run(args, robot, path, q0, overrides: dict):
+def resolve_start_run(args, robot, path, q0, overrides: dict, bar=None):
     """:func:`resolve_start` and, when the search ran TWA from the chosen posture over the
     whole path with these ``overrides`` (``best``), that run
-    (:class:`~twa_pin.twa.follow.FollowRun`), else ``None``: ``(q0, run)``."""
+    (:class:`~twa_pin.twa.follow.FollowRun`), else ``None``: ``(q0, run)``. ``bar`` (a tqdm
+    bar of ``len(path)`` points, :func:`progress_bar`) shows the search's stage and the
+    winner's points as its run is finished."""
     start = getattr(args, "start", None)
     if start is None and q0 is not None:
         return q0, None
@@ -499,7 +501,26 @@ def resolve_start_run(args, robot, path, q0, overrides: dict):
         return q0, None  # the baselines keep their own default (posture.initial_posture)
     from ..planning.start_posture import start_posture_run
 
-    return start_posture_run(robot, path, start or "best", q0, **overrides)
+    stage = point = None
+    if bar is not None:
+        stage, point = bar_callbacks(bar, "start search: ")
+    return start_posture_run(
+        robot, path, start or "best", q0, progress=stage, point_progress=point, **overrides
+    )
+
+
+def bar_callbacks(bar, prefix: str = ""):
+    """``(stage(text), point(i, N))`` callbacks that show a stage as the bar's postfix and
+    move a bar of ``N`` points to ``i`` (at most 200 updates a run)."""
+
+    def stage(text: str) -> None:
+        bar.set_postfix_str(prefix + text)
+
+    def point(i: int, total: int) -> None:
+        if i == total or i - bar.n >= max(1, total // 200):
+            bar.update(i - bar.n)
+
+    return stage, point
 
 
 # --------------------------------------------------------------------------- progress and timing

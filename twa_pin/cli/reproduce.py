@@ -40,7 +40,9 @@ def _chapter_function(chapter: str):
 
 
 def cmd_reproduce(args) -> int:
-    from .common import progress_bar
+    from .common import Phases, progress_bar
+
+    phases = Phases(getattr(args, "verbose", False))
 
     if args.chapter in FITS:
         from ..reproduce.fit_ch3_5_6 import main as fit_main
@@ -52,10 +54,13 @@ def cmd_reproduce(args) -> int:
         bar.set_postfix_str(chapter)
         start, cpu = time.perf_counter(), time.process_time()
         fn = _chapter_function(chapter)
-        if chapter in ("ch3", "ch4"):  # these report their steps: shown on the bar
-            path = fn(args.out, progress=lambda msg, c=chapter: bar.set_postfix_str(f"{c}: {msg}"))
-        else:
-            path = fn(args.out)
+        with phases(f"page {chapter}"):
+            if chapter in ("ch3", "ch4"):  # these report their steps: shown on the bar
+                path = fn(
+                    args.out, progress=lambda msg, c=chapter: bar.set_postfix_str(f"{c}: {msg}")
+                )
+            else:
+                path = fn(args.out)
         bar.update()
         bar.clear()
         print(
@@ -64,6 +69,7 @@ def cmd_reproduce(args) -> int:
             flush=True,
         )
     bar.close()
+    phases.summary()
     if args.timing and "ch3" in chapters:
         from ..reproduce.ch3_4 import table_3_4_timing
 
@@ -88,7 +94,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--timing", action="store_true", help="ch3: also measure and print Table 3.4's ratios"
     )
-    p.add_argument(
-        "-q", "--quiet", action="store_true", help="no progress bar (off anyway without a TTY)"
-    )
+    from .common import add_progress_options
+
+    add_progress_options(p)
     p.set_defaults(func=cmd_reproduce)

@@ -12,6 +12,7 @@ from .common import (
     add_progress_options,
     add_solve_options,
     add_start_option,
+    bar_callbacks,
     check_meshes,
     limit_warning,
     parse_floats,
@@ -47,13 +48,13 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_solve)
 
 
-def _follow(robot, path, q0, overrides, run, args, task):
+def _follow(robot, path, q0, overrides, run, args, task, bar):
     """The trajectory from ``q0``.
 
     ``--method global``: the global planner's plan itself (#16). With the clearance task on
     (its weight positive): a new run that carries it. Otherwise the start search's own run
     when it made one (``run``, finished, not rerun), else a new
-    :class:`~twa_pin.twa.follow.FollowRun` with a progress bar.
+    :class:`~twa_pin.twa.follow.FollowRun` shown on ``bar`` (:func:`progress_bar`).
 
     Raises:
         UnreachablePoint, Interrupted: with the points solved so far as ``partial``.
@@ -68,15 +69,10 @@ def _follow(robot, path, q0, overrides, run, args, task):
     if run is not None and clearance is None:
         return run.finish()
     run = FollowRun(robot, path, q0, clearance=clearance, **overrides)
-    n = len(path)
-    every = max(1, n // 200)
-    with progress_bar(args, n, "twa-pin solve") as bar:
-
-        def progress(i, total):
-            if i % every == 0 or i == total:
-                bar.update(i - bar.n)
-
-        return run.finish(progress)
+    bar.reset(total=len(path))
+    stage, point = bar_callbacks(bar)
+    stage("solving the path")
+    return run.finish(point)
 
 
 def cmd_solve(args) -> int:
@@ -100,11 +96,13 @@ def cmd_solve(args) -> int:
     task = clearance_task(args, cell)
     plots = not getattr(args, "no_plots", False)
     with RunDir(args.out, args.force, "solve") as run_dir:
-        with phases("start posture (--start search, winner's run reused)"):
-            q0, run = resolve_start_run(args, robot, path, q0, overrides)  # thesis §7.3
         try:
-            with phases("solving the path (the part the start search did not run)"):
-                result = _follow(robot, path, q0, overrides, run, args, task)
+            with progress_bar(args, len(path), "twa-pin solve") as bar:
+                with phases("start posture (--start search, winner's run reused)"):
+                    # thesis §7.3
+                    q0, run = resolve_start_run(args, robot, path, q0, overrides, bar)
+                with phases("solving the path (the part the start search did not run)"):
+                    result = _follow(robot, path, q0, overrides, run, args, task, bar)
         except (UnreachablePoint, Interrupted) as exc:
             if exc.partial is not None:  # what was solved so far, complete: false
                 _write_partial(run_dir, robot, args, path, exc, cell, speed_limit, plots)

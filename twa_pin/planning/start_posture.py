@@ -395,6 +395,7 @@ def compare_start_postures(
     global_psi_step: float = math.radians(10.0),
     score_on: str = "path",
     prune: bool = False,
+    progress=None,
     **follow_overrides,
 ) -> StartComparison:
     """Score the ``seed``, ``turn`` and ``global`` starts (and ``given`` = ``q0``) by the TWA
@@ -418,6 +419,8 @@ def compare_start_postures(
             minus :data:`TIE_DISTANCE`, rule 3; :func:`_run_pruned`). The best is the same as
             without; the abandoned candidates' rows say ``complete: False`` and how far they
             were scored. ``twa-pin solve`` prunes; the reproduced tables do not.
+        progress: optional callback ``(stage: str)`` called as each step starts
+            (``"seed IK"``, ``"seed run"``, ``"turn run"``, ``"global plan"`` …), for a bar.
         **follow_overrides: :class:`twa_pin.twa.follow.Settings` fields for every TWA run
             (``w``, ``q_ref``, ``k`` …; ``method`` defaults to ``"twa"``).
 
@@ -432,13 +435,20 @@ def compare_start_postures(
     settings = Settings().with_overrides(**overrides)
     stop_at = score_stop(path, score_on)
     cands: list[StartCandidate] = []
+
+    def stage(text: str) -> None:
+        if progress is not None:
+            progress(text)
+
     t0 = time.perf_counter()
+    stage("seed IK")
     try:
         q_seed = initial_posture(robot, path, settings)
     except UnreachablePoint as exc:
         q_seed = None
         cands.append(_missing("seed", f"IK: {exc}", t0))
     if q_seed is not None:
+        stage("seed run")
         cands.append(_candidate("seed", robot, path, q_seed, overrides, t0, stop=stop_at))
     # turn: the posture of the seed run at the end of the first turn
     t0 = time.perf_counter()
@@ -451,11 +461,13 @@ def compare_start_postures(
     else:
         q_turn = wrap_to_limits(robot, seed_res.q[stop])
         bound = _prune_bound(cands, prune)
+        stage("turn run")
         cands.append(
             _candidate("turn", robot, path, q_turn, overrides, t0, stop=stop_at, bound=bound)
         )
     if _include_global(robot, include_global):
         t0 = time.perf_counter()
+        stage("global plan")
         try:
             q_glob = global_start(
                 robot, path, global_points=global_points, global_psi_step=global_psi_step
@@ -464,6 +476,7 @@ def compare_start_postures(
             cands.append(_missing("global", f"planner: {str(exc)[:80]}", t0))
         else:
             bound = _prune_bound(cands, prune)
+            stage("global run")
             cands.append(
                 _candidate("global", robot, path, q_glob, overrides, t0, stop=stop_at, bound=bound)
             )
@@ -473,6 +486,7 @@ def compare_start_postures(
         t0 = time.perf_counter()
         q_given = robot.check_q(q0, "q0")
         bound = _prune_bound(cands, prune)
+        stage("given run")
         cands.append(
             _candidate("given", robot, path, q_given, overrides, t0, stop=stop_at, bound=bound)
         )
@@ -504,12 +518,16 @@ def best_start_run(
     q0: ArrayLike | None = None,
     *,
     include_global: bool | str = "auto",
+    progress=None,
+    point_progress=None,
     **follow_overrides,
 ):
     """:func:`best_start_posture` and the winner's run over the whole path:
     ``(q0 (n,) [rad], FollowRun)``. The candidates are scored on the first turn
     (``score_on="first_turn"``) and the winner's run is finished from there, so the search
-    costs about one run of the path more than the winner's own run (plus the global plan)."""
+    costs about one run of the path more than the winner's own run (plus the global plan).
+    ``progress(stage)`` is :func:`compare_start_postures`'s; ``point_progress(i, N)`` is
+    called as the winner's run is finished (:meth:`~twa_pin.twa.follow.FollowRun.advance`)."""
     comp = compare_start_postures(
         robot,
         path,
@@ -517,12 +535,15 @@ def best_start_run(
         include_global=include_global,
         score_on="first_turn",
         prune=True,
+        progress=progress,
         **follow_overrides,
     )
     best = comp.get(comp.best)
     run = best.run
     if run is not None:
-        run.advance()
+        if progress is not None:
+            progress(f"finishing the {best.name} run")
+        run.advance(progress=point_progress)
     return best.q0, run
 
 
@@ -552,6 +573,8 @@ def start_posture_run(
     path: ToolPath,
     start: str = "best",
     q0: ArrayLike | None = None,
+    progress=None,
+    point_progress=None,
     **follow_overrides,
 ):
     """:func:`start_posture` and, for ``best``, the winner's run over the whole path (a
@@ -564,7 +587,9 @@ def start_posture_run(
         raise InputError(f"unknown start {start!r}; known: {', '.join(STARTS)}")
     overrides = {"method": "twa", **follow_overrides}
     if start == "best":
-        return best_start_run(robot, path, q0, **overrides)
+        return best_start_run(
+            robot, path, q0, progress=progress, point_progress=point_progress, **overrides
+        )
     if start == "global":
         return global_start(robot, path), None
     settings = Settings().with_overrides(**overrides)
