@@ -18,7 +18,8 @@ Definitions (each figure says what it includes):
   one ``follow_path`` of the whole path with the same settings.
 * **scale**: ``twa-pin solve`` on a CSV saddle weld (the scenario's turn repeated, 1 mm) with
   ``--start seed``, every output written (CSV, JSON, four PNGs); measured at two sizes and
-  extrapolated linearly to 1e6 points (the 1e6 run itself is too heavy for the shared machine).
+  extrapolated linearly to 1e6 points, the peak RSS phase by phase (:func:`scale`; the 1e6 run
+  itself is too heavy for the shared machine).
 """
 
 from __future__ import annotations
@@ -171,29 +172,28 @@ def _saddle_csv(n: int, folder: Path) -> Path:
 
 
 def scale(sizes=(20_000, 100_000)) -> dict:
-    """``twa-pin solve`` on CSV saddle welds of ``sizes`` points, extrapolated to 1e6."""
-    tmp = Path(tempfile.mkdtemp(prefix="twa_scale_"))
+    """``twa-pin solve`` on CSV saddle welds of ``sizes`` points, extrapolated to 1e6.
+
+    The peak RSS is extrapolated phase by phase (:func:`bench_e2e.scale`: ``--verbose``
+    reports each phase's own peak) and the largest phase is the estimate: a straight line
+    through the whole process's two peaks misses a phase — reading the file — whose peak grows
+    faster than the others' but is not the largest at the sizes measured."""
+    import bench_e2e
+
+    out = bench_e2e.scale(sizes)
     rows = []
-    for n in sizes:
-        f = _saddle_csv(n, tmp)
-        argv = ["-m", "twa_pin.cli", "solve", "--robot", "fanuc_m710ic50", "--tool",
-                SADDLE_TOOL, "--path", str(f), "--start", "seed", "--w", "0.01", "--k", "0.01",
-                "--out", str(tmp / f"o{n}"), "--force"]  # fmt: skip
-        row = child(argv)
-        row["points"] = n
-        rows.append(row)
-        print(
-            f"  solve of {n} CSV points (--start seed, all outputs): {row['cpu_s']:.2f} s CPU, "
-            f"{row['wall_s']:.2f} s wall, peak RSS {row['rss_mib']:.0f} MiB"
-        )
+    for n, _, row in out["runs"]:
+        rows.append({**row, "points": n})
     a, b = rows[0], rows[-1]
     per = {k: (b[k] - a[k]) / (b["points"] - a["points"]) for k in ("cpu_s", "rss_mib")}
-    extra = {k: b[k] + per[k] * (1_000_000 - b["points"]) for k in ("cpu_s", "rss_mib")}
-    print(
-        f"  extrapolated to 1e6 points: {extra['cpu_s']:.0f} s CPU, {extra['rss_mib']:.0f} MiB "
-        f"(slopes {per['cpu_s'] * 1e6:.1f} µs and {per['rss_mib'] * 2**20:.0f} B per point)"
-    )
-    return {"rows": rows, "per_point": per, "extrapolated_1e6": extra}
+    worst = max(out["phases_1e6"], key=lambda k: out["phases_1e6"][k]["peak_mib"])
+    extra = {"cpu_s": out["cpu_1e6_s"], "rss_mib": out["peak_1e6_mib"], "peak_phase": worst}
+    return {
+        "rows": rows,
+        "per_point": per,
+        "extrapolated_1e6": extra,
+        "phases_1e6": out["phases_1e6"],
+    }
 
 
 def map_memory() -> dict:

@@ -505,9 +505,12 @@ def user_target_lines(u: dict, numba_startup_s: float | None = None) -> list[str
         f"1e6 points (extrapolated from {u['scale']['rows'][0]['points']} and "
         f"{u['scale']['rows'][-1]['points']} points): {sc['cpu_s']:.0f} s CPU (target ≤ 60): "
         f"{_ok(sc['cpu_s'] <= 60)}, {sc['rss_mib']:.0f} MiB peak RSS (target ≤ 600): "
-        f"{_ok(sc['rss_mib'] <= 600)} — about 220 MiB are fixed (numba/LLVM, matplotlib); per "
-        f"point {u['scale']['per_point']['rss_mib'] * 2**20:.0f} B: the record table (216 B), "
-        "the path, the Result's own arrays and the metrics/plots temporaries",
+        f"{_ok(sc['rss_mib'] <= 600)} — the largest phase extrapolated is "
+        f"{sc.get('peak_phase', '?')!r}; per phase: "
+        + "; ".join(
+            f"{k.split(' (')[0]} {v['peak_mib']:.0f} MiB ({v['bytes_per_point']:.0f} B/point)"
+            for k, v in u["scale"].get("phases_1e6", {}).items()
+        ),
     ]
     if "rss_mib" in mp:
         out.append(
@@ -579,7 +582,8 @@ def user_markdown(u: dict) -> list[str]:
         "`twa-pin solve` of a CSV saddle weld (the scenario's turn repeated, 1 mm, "
         "`--start seed`, w = k = 0.01), every output written (joints.csv, metrics.json, four "
         "PNGs). The 1e6-point run is too heavy for the shared machine: it is extrapolated "
-        "linearly from the two sizes measured.",
+        "linearly from the two sizes measured, the peak RSS phase by phase (`--verbose` gives "
+        "each phase's own peak; the largest phase at 1e6 is the estimate).",
         "",
         "| points | CPU [s] | wall [s] | peak RSS [MiB] |",
         "|---|---|---|---|",
