@@ -387,7 +387,7 @@ def plot_joints(
         _limit_bands(ax, items[0].lower[j] * scale, items[0].upper[j] * scale, margin, values)
         for r, y, label in zip(items, values, names, strict=True):
             _line(ax, r.t, y, lw=1.2, label=label)
-        ax.set_title(jnames[j], fontsize="medium")
+        ax.set_title(jnames[j], fontsize="medium", y=1.0)  # fixed: no title search
         ax.set_ylabel(f"[{unit}]")
     return _finish(fig, axes, "Joint positions", items, title, path, legend=True)
 
@@ -445,7 +445,7 @@ def plot_joint_velocities(
         if bound is not None:
             for sign in (1.0, -1.0):
                 ax.axhline(sign * bound[j] * scale, color="tab:red", ls="--", lw=0.8)
-        ax.set_title(jnames[j], fontsize="medium")
+        ax.set_title(jnames[j], fontsize="medium", y=1.0)  # fixed: no title search
         ax.set_ylabel(f"[{unit}]")
     return _finish(fig, axes, "Joint velocities", items, title, path, legend=True)
 
@@ -491,7 +491,7 @@ def plot_indices(
     for ax, (attr, name) in zip(axes, series, strict=True):
         for r, label in zip(items, names, strict=True):
             _line(ax, r.t, _finite(getattr(r, attr)), lw=1.2, label=label)
-        ax.set_title(name, fontsize="medium")
+        ax.set_title(name, fontsize="medium", y=1.0)  # fixed: no title search
         if log and attr != "mom":
             ax.set_yscale("log")
     if omega_o is not None:
@@ -542,7 +542,7 @@ def plot_sub_displacements(
             if log:
                 values[values <= 0] = np.nan
             _line(ax, r.t, values, lw=1.2, label=label)
-        ax.set_title(_SUB_TITLES.get(key, key), fontsize="medium")
+        ax.set_title(_SUB_TITLES.get(key, key), fontsize="medium", y=1.0)  # fixed: no title search
         ax.set_ylabel("[rad]")
         if log:
             ax.set_yscale("log")
