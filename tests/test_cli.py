@@ -418,3 +418,47 @@ def test_no_plots_and_verbose_phase_times(fast_path_csv, tmp_path, capsys):
     assert "wall (the chosen start's run only)" in stdout
     code, _, err = run([*argv, "--out", tmp_path / "b", "--quiet"], capsys)
     assert code == 0 and err == ""
+
+
+def test_verbose_phases_say_what_their_time_and_peak_measure(capsys):
+    """--verbose: each phase line names its CPU clock, its wall time and whose peak RSS it is
+    (the phase's own where the kernel lets the peak be reset, else the process's so far)."""
+    import re
+
+    from twa_pin.cli.common import Phases, _reset_peak_rss
+
+    phases = Phases(verbose=True)
+    with phases("big"):
+        block = np.ones(40 * 2**20 // 8)  # 40 MiB touched inside the phase
+        del block
+    with phases("small"):
+        pass
+    err = capsys.readouterr().err.splitlines()
+    pat = r"phase (\w+): [0-9.]+ s CPU \(user\+sys of this process\), [0-9.]+ s wall, peak RSS "
+    pat += r"(of this phase|of the process so far) ([0-9]+) MiB"
+    rows = [re.fullmatch(pat, line) for line in err]
+    assert all(rows) and [r.group(1) for r in rows] == ["big", "small"]
+    if _reset_peak_rss():  # Linux: the second phase does not carry the first one's peak
+        assert rows[0].group(2) == "of this phase"
+        assert phases.peaks["small"] < phases.peaks["big"] - 20
+
+
+def test_bar_callbacks_show_the_stage_and_move_by_points():
+    from twa_pin.cli.common import bar_callbacks
+
+    class Bar:
+        n, postfix = 0, ""
+
+        def update(self, k):
+            self.n += k
+
+        def set_postfix_str(self, text):
+            self.postfix = text
+
+    bar = Bar()
+    stage, point = bar_callbacks(bar, "start search: ")
+    stage("seed run")
+    assert bar.postfix == "start search: seed run"
+    for i in range(1, 1001):
+        point(i, 1000)
+    assert bar.n == 1000
