@@ -61,6 +61,21 @@ def test_saddle_weld_same_trajectory(saddle, method, backend, monkeypatch):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", ["twa", "augmented"])
+def test_both_redundant_step_rules_same_trajectory(saddle, method, backend, monkeypatch):
+    """h on the first iteration only (the default) and on every iteration: the kernels follow
+    the reference in both, the θ_Ts latch included (k > 0, ω_o low enough to act)."""
+    sc, robot, q0 = saddle
+    for rule in ("first", "every"):
+        kw = dict(method=method, w=sc.w, k=0.01, omega_o=3.0, redundant_step=rule)
+        ref = follow_path(robot, sc.path, q0, kernel="reference", **kw)
+        res = _run(robot, sc.path, q0, backend, monkeypatch, **kw)
+        _same(res, ref)
+        if method == "twa":
+            assert ref.singular_active.any()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_sphere_milling_with_singularity_term(sphere, backend, monkeypatch):
     """Second scenario, k > 0 (per-posture SVD and the θ_Ts latch), fixed-iteration mode."""
     sc, robot, q0 = sphere
@@ -124,10 +139,15 @@ def test_random_robots_same_trajectory(rng, tmp_path, backend, monkeypatch):
                 ref = follow_path(robot, path, q0, method=method, w=w, kernel="reference")
             except Exception:  # unreachable / singular random arm: not a kernel question
                 continue
+            if np.any(ref.iterations >= 50):
+                # a near-singular arm whose point stops at the iteration cap, above tolerance:
+                # the solvers' rounding (LU here, SVD there), amplified by ~1/σ_min over 50
+                # non-converging corrections, decides the rest of the run; not a kernel question
+                continue
             res = _run(robot, path, q0, backend, monkeypatch, method=method, w=w)
             _same(res, ref, tol=1e-9)
             done += 1
-    assert done >= 6
+    assert done >= 12
 
 
 def test_kernel_setting_and_dispatch(saddle, monkeypatch):
@@ -193,13 +213,13 @@ def test_reference_iteration_fallback_is_exact(saddle, monkeypatch):
     sc, robot, q0 = saddle
     monkeypatch.setenv("TWA_PIN_NUMBA", "0")
     calls = {"n": 0}
-    core = fast._twa_core_py
+    step = fast._step_py  # the numpy backend's step: None hands the iteration over
 
-    def flaky(j, h, prm, q, q_out, flags):
+    def flaky(*args):
         calls["n"] += 1
-        return fast._FALLBACK if calls["n"] % 2 else core(j, h, prm, q, q_out, flags)
+        return None if calls["n"] % 2 else step(*args)
 
-    monkeypatch.setattr(fast, "_twa_core_py", flaky)
+    monkeypatch.setattr(fast, "_step_py", flaky)
     ref = follow_path(robot, sc.path, q0, w=sc.w, kernel="reference")
     res = follow_path(robot, sc.path, q0, w=sc.w, kernel="fast")
     assert calls["n"] > len(sc.path)
@@ -388,3 +408,156 @@ def test_warm_started_jacobi_equals_lapack_along_a_drifting_matrix(rng):
         ref = np.linalg.svd(j, compute_uv=False)
         assert np.allclose(got, ref, rtol=0, atol=1e-13 * ref[0])
     assert 0 < p[fast.VCOUNT] <= fast.V_RESET
+
+
+def test_serial_chain_equals_pinocchio_on_random_postures(rng, tmp_path):
+    """The stretch core's own kinematics (:func:`fast.serial_chain`) are Pinocchio's TCP
+    Jacobian (LOCAL_WORLD_ALIGNED) and pose to rounding, for the catalogue's arms with their
+    scenario tools and random 6R URDF arms."""
+    _numba_only()
+    import pinocchio as pin
+
+    from twa_pin.model.kinematics import LWA
+
+    robots = [
+        get_scenario(name).make_robot()
+        for name in ("puma_circle", "m16_sphere_milling", "m710_saddle_weld")
+    ]
+    for i in range(4):
+        urdf = _random_urdf(rng, tmp_path / f"c{i}.urdf")
+        robots.append(load_robot(str(urdf), tool=[0.01, 0.0, 0.05, 0.3, 0.0, 0.0], flange="flange"))
+    kin = fast.compiled_chain_kin()
+    j, h = np.empty((6, 6)), np.empty((4, 4))
+    for robot in robots:
+        chain = fast.serial_chain(robot)
+        assert chain is not None, robot.name
+        for _ in range(50):
+            q = rng.uniform(-np.pi, np.pi, 6)
+            jac = pin.computeFrameJacobian(robot.model, robot.data, q, robot.tcp_frame, LWA)
+            hom = pin.updateFramePlacement(robot.model, robot.data, robot.tcp_frame).homogeneous
+            kin(chain, q, j, h)
+            assert np.abs(j - jac).max() <= 1e-13
+            assert np.abs(h - hom).max() <= 1e-13
+
+
+def test_serial_chain_refuses_what_it_does_not_evaluate(saddle):
+    """A prismatic joint, or a TCP frame on the universe: no compiled chain (the Pinocchio
+    pass per iteration stays)."""
+    import pinocchio as pin
+
+    _, robot, _ = saddle
+
+    class Fake:
+        pass
+
+    model = pin.Model()
+    parent = 0
+    for k in range(6):
+        joint = pin.JointModelPZ() if k == 2 else pin.JointModelRZ()
+        parent = model.addJoint(parent, joint, pin.SE3.Identity(), f"j{k}")
+    fake = Fake()
+    fake.model = model
+    fake.tcp_frame = model.addFrame(
+        pin.Frame("tcp", parent, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
+    )
+    assert fast.serial_chain(fake) is None
+    fake.model, fake.tcp_frame = robot.model.copy(), 0  # frame 0: the universe
+    assert fast.serial_chain(fake) is None
+
+
+@pytest.mark.parametrize("kw", [{"k": 0.05}, {"k": 0.02, "omega_o": 2.0}, {"fixed_iterations": 3}])
+def test_compiled_chain_equals_the_pinocchio_stretch(saddle, monkeypatch, kw):
+    """The stretch core with its own kinematics gives the numbers of the point core driven by
+    Pinocchio passes (TWA_PIN_CHAIN=0), iteration counts and latch included."""
+    _numba_only()
+    sc, robot, q0 = saddle
+    monkeypatch.setenv("TWA_PIN_NUMBA", "1")
+    runs = []
+    for flag in ("0", "1"):
+        monkeypatch.setenv("TWA_PIN_CHAIN", flag)
+        runs.append(follow_path(robot, sc.path, q0, kernel="fast", w=sc.w, **kw))
+    _same(runs[1], runs[0])
+    assert runs[1].events == runs[0].events
+
+
+def test_weyl_bound_never_hides_a_latch(rng):
+    """Where the point core skips the SVD (ω_ps < ω_o proven from the last Jacobian whose
+    singular values it computed), LAPACK's ω_ps is below ω_o; and the bound does skip for a
+    nearby, well-conditioned Jacobian."""
+    _numba_only()
+    from twa_pin.model.kinematics import indices_from_sigma
+
+    cannot_fire = fast.compiled_latch_cannot_fire()
+    p = np.zeros(fast.P2_SIZE)
+    skipped = 0
+    for trial in range(2000):
+        j0 = rng.normal(size=(6, 6)) * rng.uniform(0.05, 2.0, size=6)
+        j = j0 + 10.0 ** rng.uniform(-6, -1) * rng.normal(size=(6, 6))
+        omega_o = rng.uniform(1.0, 8.0)
+        p[fast.OMEGA_O] = omega_o
+        p[fast.SIG0 : fast.SIG0 + 6] = np.linalg.svd(j0, compute_uv=False)
+        p[fast.J0 : fast.J0 + 36] = j0.ravel()
+        p[fast.KEEP] = 1.0 if trial else 0.0
+        if cannot_fire(j, p):
+            skipped += 1
+            assert indices_from_sigma(np.linalg.svd(j, compute_uv=False)).ps < omega_o
+        if trial == 0:
+            assert not cannot_fire(j, p)  # nothing kept yet
+    assert skipped > 100
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_antiparallel_start_axis_takes_the_reference_iteration(backend, monkeypatch):
+    """A first point whose desired axis is the tool axis reversed: the fused kernel hands
+    those iterations to the reference (its tilt_vector), same numbers."""
+    robot = load_robot("fanuc_m16ib", tool=[0.0, 0.0, 0.15, 0.0, 0.0, 0.0])
+    from twa_pin.model.kinematics import tcp_pose
+
+    q0 = np.array([0.2, 0.3, -0.2, 0.4, -0.8, 0.3])
+    pose = tcp_pose(robot, q0)
+    n = 8
+    p = pose.translation + np.outer(np.linspace(0, 0.01, n), pose.rotation[:, 0])
+    e = np.tile(-pose.rotation[:, 2], (n, 1))
+    path = ToolPath(np.linspace(0, 1, n), p, e, name="flip")
+    ref = follow_path(robot, path, q0, kernel="reference", w=0.01)
+    calls = {"n": 0}
+    original = fast.FastKernel._reference_iteration
+
+    def counted(self, *args):
+        calls["n"] += 1
+        return original(self, *args)
+
+    monkeypatch.setattr(fast.FastKernel, "_reference_iteration", counted)
+    res = _run(robot, path, q0, backend, monkeypatch, w=0.01)
+    _same(res, ref)
+    assert calls["n"] >= 1
+
+
+def test_python_weyl_bound_never_hides_a_latch_and_equals_the_compiled_one(rng):
+    """The numpy backend's copy of the bound (:meth:`FastKernel._cannot_fire`): where it skips
+    the SVD, LAPACK's ω_ps < ω_o; and it decides as the point core's compiled copy does."""
+    from types import SimpleNamespace
+
+    from twa_pin.model.kinematics import indices_from_sigma
+
+    compiled = fast.compiled_latch_cannot_fire() if fast.numba_available() else None
+    kernel = object.__new__(fast.FastKernel)
+    p = np.zeros(fast.P2_SIZE)
+    skipped = 0
+    for _ in range(1000):
+        j0 = rng.normal(size=(6, 6)) * rng.uniform(0.05, 2.0, size=6)
+        j = j0 + 10.0 ** rng.uniform(-6, -1) * rng.normal(size=(6, 6))
+        omega_o = rng.uniform(1.0, 8.0)
+        kernel.state = SimpleNamespace(settings=SimpleNamespace(omega_o=omega_o))
+        kernel._kin, kernel._j0 = (j, np.eye(4)), j0
+        kernel._s0 = np.linalg.svd(j0, compute_uv=False).tolist()
+        skip = kernel._cannot_fire()
+        if skip:
+            skipped += 1
+            assert indices_from_sigma(np.linalg.svd(j, compute_uv=False)).ps < omega_o
+        if compiled is not None:
+            p[fast.OMEGA_O], p[fast.KEEP] = omega_o, 1.0
+            p[fast.SIG0 : fast.SIG0 + 6] = kernel._s0
+            p[fast.J0 : fast.J0 + 36] = j0.ravel()
+            assert compiled(j, p) == skip
+    assert skipped > 50

@@ -33,6 +33,7 @@ from ..adapt.task import AdaptTask, subsample
 from ..errors import TwaPinError, UnreachablePoint
 from ..scenarios import get_scenario
 from ..twa.result import Result
+from ..twa.settings import literal_line_9
 
 __all__ = [
     "CH5_THESIS",
@@ -321,7 +322,14 @@ def fit_ch3_puma(iterations: int = 20, spins: int = 12) -> list[Candidate]:
             sc = get_scenario("puma_circle", limits=limits, q0=q)
             numbers = {"limits": limits}
             for m in ("twa", "augmented"):
-                run = run_scenario(sc, m, path=sc.path, method=m, fixed_iterations=iterations)
+                run = run_scenario(
+                    sc,
+                    m,
+                    path=sc.path,
+                    method=m,
+                    fixed_iterations=iterations,
+                    redundant_step="every",  # Table 3.2's literal line 9, as table_3_2
+                )
                 res = run.result
                 ok = run.complete and res is not None and res.within_limits()
                 numbers[f"{m}_within"] = bool(ok)
@@ -483,6 +491,7 @@ def fit_ch5(search_spacing: float = 0.01, top: int = 5) -> list[Candidate]:
 # --------------------------------------------------------------------------- command line
 
 
+@literal_line_9
 def main(argv: list[str] | None = None) -> int:
     """``python -m twa_pin.reproduce.fit_ch3_5_6 ch3|ch3m16|ch5|ch6``: run one fit, print it;
     returns the exit status (2 for a bad argument)."""
