@@ -11,7 +11,7 @@ from twa_pin.twa.follow import follow_path
 
 @pytest.fixture(scope="module")
 def result():
-    sc = get_scenario("puma_circle")
+    sc = get_scenario("m710_saddle_weld")  # one turn, 1830 points
     return follow_path(sc.make_robot(), sc.path, sc.q0, **sc.follow_options())
 
 
