@@ -145,3 +145,22 @@ def test_files_beyond_the_plain_form_take_the_line_reader():
         pts = ReadPoints(source="f.csv", report=ReadReport(source="f.csv"))
         assert csvpath._read_csv_fast(text, pts, "mm") is False
         _same_points(_read(text, "mm", True), _read(text, "mm", False))
+
+
+def test_fast_reader_in_pieces_equals_one_loadtxt():
+    """The fast reader parses in pieces cut at line ends (no whole-file StringIO, issue 15):
+    any piece size gives the array one ``np.loadtxt`` gives; ragged rows still raise."""
+    import io
+
+    import numpy as np
+
+    from twa_pin.paths.csvpath import _loadtxt_pieces
+
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(500, 7))
+    body = "\n".join(",".join(repr(v) for v in r) for r in rows.tolist())
+    whole = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=float)
+    for size in (1, 37, 1000, 1 << 20):
+        np.testing.assert_array_equal(_loadtxt_pieces(body, size), whole)
+    with pytest.raises(ValueError):
+        _loadtxt_pieces("1,2,3\n4,5\n6,7,8", 2)

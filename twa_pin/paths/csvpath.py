@@ -96,6 +96,22 @@ def read_csv(
 _ODD_BREAKS = "\r\v\f\x1c\x1d\x1e\x85\u2028\u2029"
 
 
+def _loadtxt_pieces(body: str, size: int = 1 << 20) -> np.ndarray:
+    """``np.loadtxt`` of ``body`` (comma-separated rows, no comments) in pieces of about
+    ``size`` characters cut at line ends: the same array, but ``io.StringIO`` (4 bytes a
+    character) holds one piece at a time, not a copy of the whole file (issue 15: reading was
+    the peak phase of a 1e6-point solve). Rows of different widths raise ``ValueError`` as one
+    ``loadtxt`` would (``np.concatenate``)."""
+    parts, start = [], 0
+    while start < len(body):
+        stop = body.find("\n", start + size)
+        stop = len(body) if stop < 0 else stop
+        piece = io.StringIO(body[start:stop])
+        parts.append(np.loadtxt(piece, delimiter=",", comments=None, ndmin=2, dtype=float))
+        start = stop + 1
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
 def _read_csv_fast(text: str, pts: ReadPoints, units: str | None) -> bool:
     """Read a plain CSV (module docstring) with numpy into ``pts``; ``False`` — and ``pts``
     untouched — for any other file or any fault, which the line reader then reports.
@@ -150,7 +166,7 @@ def _read_csv_fast(text: str, pts: ReadPoints, units: str | None) -> bool:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            data = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=float)
+            data = _loadtxt_pieces(body)
     except ValueError:
         return False
     if data.shape != (rows, len(names)) or not np.all(np.isfinite(data)):
