@@ -305,7 +305,7 @@ def write_path_csv(path, toolpath: ToolPath, *, with_time: bool = True) -> None:
     atomic_write_chunks(path, _path_csv_chunks(toolpath, head, with_time))
 
 
-def _path_csv_chunks(toolpath: ToolPath, head: str, with_time: bool, rows: int = 20_000):
+def _path_csv_chunks(toolpath: ToolPath, head: str, with_time: bool, rows: int = 5_000):
     """The text of :func:`write_path_csv` in pieces of ``rows`` rows (``head`` first), so a
     million-point path never exists as one string or one ``(N, 7)`` table; one ``%``-format
     per piece (``%.17g`` is ``f"{v:.17g}"``)."""

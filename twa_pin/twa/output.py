@@ -30,7 +30,7 @@ def prepare_out_dir(path: str | Path, force: bool = False) -> Path:
     return path
 
 
-def _csv_chunks(result: Result, rows_per_chunk: int = 20_000):
+def _csv_chunks(result: Result, rows_per_chunk: int = 5_000):
     """:func:`joints_csv` in pieces of ``rows_per_chunk`` rows (the header first)."""
     n = result.q.shape[1]
     yield "t," + ",".join(f"q{i + 1}" for i in range(n)) + "\n"

@@ -98,7 +98,7 @@ class Result:
             return np.zeros_like(self.q)
         return np.gradient(self.q, self.t, axis=0)
 
-    def qd_blocks(self, rows: int = 65_536):
+    def qd_blocks(self, rows: int = 8_192):
         """:attr:`qd` in consecutive blocks of at most ``rows`` points: ``(start, (m, n))``
         pairs, each block a new array equal to ``self.qd[start:start + m]`` (the same
         ``np.gradient`` formula on the block and its two neighbours), so a long trajectory's

@@ -392,6 +392,14 @@ def plot_joints(
     return _finish(fig, axes, "Joint positions", items, title, path, legend=True)
 
 
+def _joint_speed(result: Result, j: int) -> np.ndarray:
+    """Column ``j`` of :attr:`Result.qd` ``(N,)`` [rad/s] or [m/s] — the same
+    ``np.gradient`` on the one joint, so a long run never holds the ``(N, n)`` speeds."""
+    if len(result) < 2:
+        return np.zeros(len(result))
+    return np.gradient(result.q[:, j], result.t)
+
+
 def plot_joint_velocities(
     results: Result | Sequence[Result],
     path: str | Path | None = None,
@@ -436,12 +444,11 @@ def plot_joint_velocities(
             raise InputError(f"speed_limit: expected a scalar or {n} values") from None
     fig = _new_figure(-(-n // max(1, ncols)))
     axes = _grid(fig, n, ncols)
-    speeds = [r.qd for r in items]  # Result.qd is computed on each access: once per result
     for j, ax in enumerate(axes):
         scale = np.degrees(1.0) if (rev[j] and degrees) else 1.0
         unit = ("deg/s" if degrees else "rad/s") if rev[j] else "m/s"
-        for r, qd, label in zip(items, speeds, names, strict=True):
-            _line(ax, r.t, qd[:, j] * scale, lw=1.2, label=label)
+        for r, label in zip(items, names, strict=True):
+            _line(ax, r.t, _joint_speed(r, j) * scale, lw=1.2, label=label)
         if bound is not None:
             for sign in (1.0, -1.0):
                 ax.axhline(sign * bound[j] * scale, color="tab:red", ls="--", lw=0.8)
@@ -585,13 +592,14 @@ def save_standard_plots(
     out = Path(out_dir)
     common = {"labels": labels}
     joint_kw = {"revolute": revolute, "joint_names": joint_names, **common}
-    figures = {
-        "joints": plot_joints(results, **joint_kw),
-        "joint_velocities": plot_joint_velocities(results, **joint_kw),
-        "indices": plot_indices(results, omega_o=omega_o, **common),
-        "sub_displacements": plot_sub_displacements(results, **common),
+    makers = {
+        "joints": lambda: plot_joints(results, **joint_kw),
+        "joint_velocities": lambda: plot_joint_velocities(results, **joint_kw),
+        "indices": lambda: plot_indices(results, omega_o=omega_o, **common),
+        "sub_displacements": lambda: plot_sub_displacements(results, **common),
     }
-    return [save_figure(figures[name], out / f"{prefix}{name}.png") for name in STANDARD_PLOTS]
+    # one figure alive at a time (built, saved, dropped): the peak memory of one, not four
+    return [save_figure(makers[name](), out / f"{prefix}{name}.png") for name in STANDARD_PLOTS]
 
 
 # --------------------------------------------------------------------------- redundancy map
