@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ..errors import InputError, quote_name
+
+if TYPE_CHECKING:
+    import numpy as np
 
 EXIT_BAD_INPUT = 2
 EXIT_UNREACHABLE = 3
@@ -20,6 +22,8 @@ EXIT_INTERRUPTED = 130
 
 def parse_floats(text: str, what: str, n: int | None = None) -> np.ndarray:
     """Numbers from ``"a b c"`` or ``"a,b,c"``; :class:`InputError` naming ``what``."""
+    import numpy as np
+
     parts = text.replace(",", " ").split()
     try:
         vals = np.array([float(p) for p in parts])
@@ -67,6 +71,8 @@ def tool_arg(args, scenario=None, robot_name: str = ""):
     """The flange → tool transform of ``--tool`` — a catalogue torch (:func:`resolve_tool`) or
     ``x y z roll pitch yaw`` in the units syntax of :func:`twa_pin.paths.units.parse_pose` —,
     the scenario's, or ``None``; turned so that its z is the free axis of ``--free-axis``."""
+    import numpy as np
+
     from ..paths.pathio import free_axis_rotation
     from ..paths.units import parse_pose
 
@@ -91,6 +97,8 @@ def load_path_arg(args, robot=None):
     ``robot`` (when given) supplies the forward kinematics of joint-representation robot
     positions and the reach that tells a path in the wrong units (exit 2 naming ``--units``).
     """
+    import numpy as np
+
     from ..scenarios import get_scenario
 
     if args.scenario:
@@ -217,6 +225,8 @@ def solve_inputs(args):
 def rapid_indices(path) -> list[int]:
     """Indices of the points reached by a rapid or air move (the reader's motion types): what
     ``twa-pin export`` times time-optimally."""
+    import numpy as np
+
     motion = getattr(path, "motion", None)
     if motion is None:
         return []
@@ -267,6 +277,8 @@ def read_extra(path, result) -> dict:
     """What ``metrics.json`` adds for a path read from a file: the read report and, when the
     path has rapid / air moves, the metrics over the process points only (the speeds of the
     moves *into* process points)."""
+    import numpy as np
+
     out = {}
     if path.meta.get("read_report"):
         out["read_report"] = path.meta["read_report"]
@@ -339,11 +351,32 @@ def write_outputs(
     return files
 
 
+class MethodChoices:
+    """``--method``'s choices: the registered methods (:func:`twa_pin.twa.solvers.method_names`,
+    read when argparse checks a value or formats a subcommand's help, not when the parser is
+    built: ``twa-pin --help`` loads no numpy) and ``extra``."""
+
+    def __init__(self, extra: tuple[str, ...] = ()):
+        self.extra = tuple(extra)
+
+    def _names(self) -> tuple[str, ...]:
+        from ..twa.solvers import method_names
+
+        return (*method_names(), *self.extra)
+
+    def __iter__(self):
+        return iter(self._names())
+
+    def __contains__(self, name) -> bool:
+        return name in self._names()
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+
 def add_solve_options(p: argparse.ArgumentParser, extra_methods: tuple[str, ...] = ()) -> None:
     """The options ``solve``, ``adapt`` and ``map`` share; ``extra_methods`` are added to
     ``--method``'s choices (``solve``'s ``global``, #16)."""
-    from ..twa.solvers import method_names
-
     p.add_argument("--robot", help="catalogue name (twa-pin robots) or URDF/DH file")
     p.add_argument(
         "--tool",
@@ -411,7 +444,13 @@ def add_solve_options(p: argparse.ArgumentParser, extra_methods: tuple[str, ...]
         action="store_true",
         help="the file's i,j,k points from the tool tip to the spindle (classic APT): flip it",
     )
-    p.add_argument("--method", default="twa", choices=(*method_names(), *extra_methods))
+    p.add_argument(
+        "--method",
+        default="twa",
+        choices=MethodChoices(extra_methods),
+        metavar="METHOD",  # a metavar: argparse would list the choices when the parser is built
+        help="%(choices)s [default: %(default)s]",
+    )
     p.add_argument("--w", help="joint-limit weights (1 or n numbers) [default 0.01]")
     p.add_argument("--k", help="singularity weights (1 or n numbers) [default 0]")
     p.add_argument("--q0", help="start posture (n numbers, rad)")
@@ -429,7 +468,7 @@ def add_solve_options(p: argparse.ArgumentParser, extra_methods: tuple[str, ...]
 
 def add_start_option(parser: argparse.ArgumentParser) -> None:
     """``--start seed|turn|global|best`` (thesis §7.3; :mod:`twa_pin.planning.start_posture`)."""
-    from ..planning.start_posture import STARTS
+    from ..planning.choices import STARTS
 
     parser.add_argument(
         "--start",
@@ -450,10 +489,12 @@ def resolve_start(args, robot, path, q0, overrides: dict):
     return resolve_start_run(args, robot, path, q0, overrides)[0]
 
 
-def resolve_start_run(args, robot, path, q0, overrides: dict):
+def resolve_start_run(args, robot, path, q0, overrides: dict, bar=None):
     """:func:`resolve_start` and, when the search ran TWA from the chosen posture over the
     whole path with these ``overrides`` (``best``), that run
-    (:class:`~twa_pin.twa.follow.FollowRun`), else ``None``: ``(q0, run)``."""
+    (:class:`~twa_pin.twa.follow.FollowRun`), else ``None``: ``(q0, run)``. ``bar`` (a tqdm
+    bar of ``len(path)`` points, :func:`progress_bar`) shows the search's stage and the
+    winner's points as its run is finished."""
     start = getattr(args, "start", None)
     if start is None and q0 is not None:
         return q0, None
@@ -461,7 +502,26 @@ def resolve_start_run(args, robot, path, q0, overrides: dict):
         return q0, None  # the baselines keep their own default (posture.initial_posture)
     from ..planning.start_posture import start_posture_run
 
-    return start_posture_run(robot, path, start or "best", q0, **overrides)
+    stage = point = None
+    if bar is not None:
+        stage, point = bar_callbacks(bar, "start search: ")
+    return start_posture_run(
+        robot, path, start or "best", q0, progress=stage, point_progress=point, **overrides
+    )
+
+
+def bar_callbacks(bar, prefix: str = ""):
+    """``(stage(text), point(i, N))`` callbacks that show a stage as the bar's postfix and
+    move a bar of ``N`` points to ``i`` (at most 200 updates a run)."""
+
+    def stage(text: str) -> None:
+        bar.set_postfix_str(prefix + text)
+
+    def point(i: int, total: int) -> None:
+        if i == total or i - bar.n >= max(1, total // 200):
+            bar.update(i - bar.n)
+
+    return stage, point
 
 
 # --------------------------------------------------------------------------- progress and timing
@@ -493,14 +553,43 @@ def progress_bar(args, total: int | None, desc: str, unit: str = "point"):
     return tqdm(total=total, desc=desc, unit=unit, disable=disable, file=sys.stderr, leave=False)
 
 
+def _reset_peak_rss() -> bool:
+    """Reset the process's peak RSS (Linux: ``5`` into ``/proc/self/clear_refs``) so the next
+    :func:`_peak_rss_mib` is the peak of what follows; ``False`` where that is not possible."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _peak_rss_mib() -> float:
+    """Peak RSS [MiB]: ``VmHWM`` of ``/proc/self/status`` (since the last reset), else the
+    process's ``ru_maxrss`` (since it started)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) / 1024  # kB → MiB
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB → MiB
+
+
 class Phases:
     """Times the phases of a command: ``with phases("solve"): ...``; with ``verbose`` each
-    phase prints ``phase <name>: <cpu> s CPU (user+sys of this process), <wall> s wall`` to
-    stderr when it ends, and :meth:`summary` the total."""
+    phase prints ``phase <name>: <cpu> s CPU (user+sys of this process), <wall> s wall, peak
+    RSS <m> MiB`` to stderr when it ends — the peak of that phase alone where the kernel lets
+    the peak be reset (Linux), else of the process so far (the line says which) — and
+    :meth:`summary` the total."""
 
     def __init__(self, verbose: bool):
         self.verbose = verbose
         self.times: dict[str, tuple[float, float]] = {}
+        self.peaks: dict[str, float] = {}
 
     def __call__(self, name: str):
         import contextlib
@@ -508,6 +597,7 @@ class Phases:
 
         @contextlib.contextmanager
         def phase():
+            own = self.verbose and _reset_peak_rss()
             c0, w0 = time.process_time(), time.perf_counter()
             try:
                 yield
@@ -516,13 +606,14 @@ class Phases:
                 old = self.times.get(name, (0.0, 0.0))
                 self.times[name] = (old[0] + cpu, old[1] + wall)
                 if self.verbose:
-                    import resource
                     import sys
 
-                    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB → MiB
+                    rss = _peak_rss_mib()
+                    self.peaks[name] = max(rss, self.peaks.get(name, 0.0))
+                    whose = "of this phase" if own else "of the process so far"
                     print(
                         f"phase {name}: {cpu:.3f} s CPU (user+sys of this process), "
-                        f"{wall:.3f} s wall, peak RSS of the process so far {rss:.0f} MiB",
+                        f"{wall:.3f} s wall, peak RSS {whose} {rss:.0f} MiB",
                         file=sys.stderr,
                         flush=True,
                     )

@@ -29,8 +29,12 @@ TWA run (it reuses the
 with the closed-form IK of Pieper arms (about a second), slow with numeric IK (UR5, Panda, any
 URDF), so ``"best"`` includes it only where :func:`twa_pin.model.ik.supports_analytic_ik` holds
 (``include_global="auto"``). ``twa-pin solve`` (:func:`best_start_run`) scores on the first
-turn only and finishes the winner's run instead of starting it again: about one run of the
-path more than the winner's own (three first turns + the rest of one), plus the global plan.
+turn only, finishes the winner's run instead of starting it again, and abandons a candidate
+as soon as it cannot win (``prune``: its distance to the limits so far is already below the
+best complete, within-limits candidate's minus the tie distance — a minimum only falls as the
+run goes on, so rule 3 is already lost; the best is the one full scoring picks): at most one
+run of the path more than the winner's own (three first turns + the rest of one), plus the
+global plan, which on the saddle weld is two thirds of the search.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ from ..errors import InputError, TwaPinError, UnreachablePoint
 from ..model.robot import Robot, wrap_to_limits
 from ..paths.toolpath import ToolPath
 from ..twa.result import Result
+from .choices import STARTS
 
 __all__ = [
     "STARTS",
@@ -62,8 +67,6 @@ __all__ = [
     "start_posture_run",
 ]
 
-#: Values of ``start`` (``twa-pin solve --start``).
-STARTS = ("seed", "turn", "global", "best")
 #: Candidates closer than this in minimum distance to the limits tie [rad].
 TIE_DISTANCE = 0.02
 #: Relative tolerance under which two minimum ω_mom tie.
@@ -262,17 +265,69 @@ def _run(robot, path, q0, overrides, stop: int | None = None):
     return run.result(), "", run
 
 
-def _candidate(name, robot, path, q0, overrides, t0, note="", stop=None) -> StartCandidate:
-    res, why, run = _run(robot, path, q0, overrides, stop)
+#: Points a candidate is advanced by between two checks of :func:`_run_pruned`.
+PRUNE_CHUNK = 128
+
+
+def _run_pruned(robot, path, q0, overrides, stop, bound: float):
+    """:func:`_run`, abandoned as soon as the trajectory's distance to the limits so far is
+    below ``bound`` [rad] (the best complete, within-limits candidate's minus
+    :data:`TIE_DISTANCE`): the minimum distance can only fall as the run goes on, so such a
+    candidate loses on rule 3 whatever follows. ``(result, note, run, pruned)``."""
+    from ..twa.follow import FollowRun
+
+    run = FollowRun(robot, path, q0, **overrides)
+    end = len(path) if stop is None else min(int(stop), len(path))
+    lo, hi = robot.lower, robot.upper
+    while run.done < end and run.stopped is None:
+        a = run.done
+        run.advance(min(a + PRUNE_CHUNK, end))
+        q = run.records.q[a : run.done]
+        if len(q) and min(float(np.min(q - lo)), float(np.min(hi - q))) < bound:
+            res = run.result()
+            return res, f"not scored past point {run.done}: already behind on distance", run, True
+    if run.stopped is not None:
+        return run.stopped.partial, f"stopped at point {run.stopped.index}", run, False
+    return run.result(), "", run, False
+
+
+def _candidate(
+    name, robot, path, q0, overrides, t0, note="", stop=None, bound=None
+) -> StartCandidate:
+    """One scored candidate; with ``bound`` (a distance to the limits [rad]) its run is
+    abandoned once it cannot win (:func:`_run_pruned`) and its metrics say ``complete:
+    False``."""
+    if bound is None:
+        res, why, run = _run(robot, path, q0, overrides, stop)
+        pruned = False
+    else:
+        res, why, run, pruned = _run_pruned(robot, path, q0, overrides, stop, bound)
+    metrics = res.metrics() if res is not None and len(res) else {}
+    if pruned:
+        metrics["complete"] = False
     return StartCandidate(
         name,
         np.asarray(q0, dtype=float).copy(),
         res,
-        res.metrics() if res is not None and len(res) else {},
+        metrics,
         "; ".join(x for x in (note, why) if x),
         time.perf_counter() - t0,
         run,
     )
+
+
+def _prune_bound(cands: list[StartCandidate], prune: bool) -> float | None:
+    """The distance [rad] below which a later candidate cannot win: the best complete,
+    within-limits candidate's minimum distance minus :data:`TIE_DISTANCE` (``None``: none
+    such yet, or ``prune`` off)."""
+    if not prune:
+        return None
+    good = [
+        float(c.metrics["min_distance_to_limits"])
+        for c in cands
+        if c.metrics and c.metrics["complete"] and c.metrics["within_limits"]
+    ]
+    return max(good) - TIE_DISTANCE if good else None
 
 
 #: Values of ``score_on`` of :func:`compare_start_postures`.
@@ -340,6 +395,8 @@ def compare_start_postures(
     global_points: int = 200,
     global_psi_step: float = math.radians(10.0),
     score_on: str = "path",
+    prune: bool = False,
+    progress=None,
     **follow_overrides,
 ) -> StartComparison:
     """Score the ``seed``, ``turn`` and ``global`` starts (and ``given`` = ``q0``) by the TWA
@@ -358,6 +415,13 @@ def compare_start_postures(
         global_points: most path points the global plan of the ``global`` start uses.
         global_psi_step: its ψ step [rad].
         score_on: ``"path"`` (the whole path) or ``"first_turn"``.
+        prune: abandon a candidate's run as soon as it cannot be the best (its distance to
+            the limits so far already below the best complete, within-limits candidate's
+            minus :data:`TIE_DISTANCE`, rule 3; :func:`_run_pruned`). The best is the same as
+            without; the abandoned candidates' rows say ``complete: False`` and how far they
+            were scored. ``twa-pin solve`` prunes; the reproduced tables do not.
+        progress: optional callback ``(stage: str)`` called as each step starts
+            (``"seed IK"``, ``"seed run"``, ``"turn run"``, ``"global plan"`` …), for a bar.
         **follow_overrides: :class:`twa_pin.twa.follow.Settings` fields for every TWA run
             (``w``, ``q_ref``, ``k`` …; ``method`` defaults to ``"twa"``).
 
@@ -372,13 +436,20 @@ def compare_start_postures(
     settings = Settings().with_overrides(**overrides)
     stop_at = score_stop(path, score_on)
     cands: list[StartCandidate] = []
+
+    def stage(text: str) -> None:
+        if progress is not None:
+            progress(text)
+
     t0 = time.perf_counter()
+    stage("seed IK")
     try:
         q_seed = initial_posture(robot, path, settings)
     except UnreachablePoint as exc:
         q_seed = None
         cands.append(_missing("seed", f"IK: {exc}", t0))
     if q_seed is not None:
+        stage("seed run")
         cands.append(_candidate("seed", robot, path, q_seed, overrides, t0, stop=stop_at))
     # turn: the posture of the seed run at the end of the first turn
     t0 = time.perf_counter()
@@ -390,9 +461,14 @@ def compare_start_postures(
         cands.append(_missing("turn", "the seed run stops before one turn", t0))
     else:
         q_turn = wrap_to_limits(robot, seed_res.q[stop])
-        cands.append(_candidate("turn", robot, path, q_turn, overrides, t0, stop=stop_at))
+        bound = _prune_bound(cands, prune)
+        stage("turn run")
+        cands.append(
+            _candidate("turn", robot, path, q_turn, overrides, t0, stop=stop_at, bound=bound)
+        )
     if _include_global(robot, include_global):
         t0 = time.perf_counter()
+        stage("global plan")
         try:
             q_glob = global_start(
                 robot, path, global_points=global_points, global_psi_step=global_psi_step
@@ -400,13 +476,21 @@ def compare_start_postures(
         except TwaPinError as exc:
             cands.append(_missing("global", f"planner: {str(exc)[:80]}", t0))
         else:
-            cands.append(_candidate("global", robot, path, q_glob, overrides, t0, stop=stop_at))
+            bound = _prune_bound(cands, prune)
+            stage("global run")
+            cands.append(
+                _candidate("global", robot, path, q_glob, overrides, t0, stop=stop_at, bound=bound)
+            )
     else:
         cands.append(_missing("global", "not run (numeric IK: slow)", time.perf_counter()))
     if q0 is not None:
         t0 = time.perf_counter()
         q_given = robot.check_q(q0, "q0")
-        cands.append(_candidate("given", robot, path, q_given, overrides, t0, stop=stop_at))
+        bound = _prune_bound(cands, prune)
+        stage("given run")
+        cands.append(
+            _candidate("given", robot, path, q_given, overrides, t0, stop=stop_at, bound=bound)
+        )
     scored = len(path) if stop_at is None else stop_at
     best = pick_best(cands, robot.reach_note(path.p[0]))
     return StartComparison(cands, best, scored, {"scored_points": scored})
@@ -435,19 +519,32 @@ def best_start_run(
     q0: ArrayLike | None = None,
     *,
     include_global: bool | str = "auto",
+    progress=None,
+    point_progress=None,
     **follow_overrides,
 ):
     """:func:`best_start_posture` and the winner's run over the whole path:
     ``(q0 (n,) [rad], FollowRun)``. The candidates are scored on the first turn
     (``score_on="first_turn"``) and the winner's run is finished from there, so the search
-    costs about one run of the path more than the winner's own run (plus the global plan)."""
+    costs about one run of the path more than the winner's own run (plus the global plan).
+    ``progress(stage)`` is :func:`compare_start_postures`'s; ``point_progress(i, N)`` is
+    called as the winner's run is finished (:meth:`~twa_pin.twa.follow.FollowRun.advance`)."""
     comp = compare_start_postures(
-        robot, path, q0, include_global=include_global, score_on="first_turn", **follow_overrides
+        robot,
+        path,
+        q0,
+        include_global=include_global,
+        score_on="first_turn",
+        prune=True,
+        progress=progress,
+        **follow_overrides,
     )
     best = comp.get(comp.best)
     run = best.run
     if run is not None:
-        run.advance()
+        if progress is not None:
+            progress(f"finishing the {best.name} run")
+        run.advance(progress=point_progress)
     return best.q0, run
 
 
@@ -477,6 +574,8 @@ def start_posture_run(
     path: ToolPath,
     start: str = "best",
     q0: ArrayLike | None = None,
+    progress=None,
+    point_progress=None,
     **follow_overrides,
 ):
     """:func:`start_posture` and, for ``best``, the winner's run over the whole path (a
@@ -489,7 +588,9 @@ def start_posture_run(
         raise InputError(f"unknown start {start!r}; known: {', '.join(STARTS)}")
     overrides = {"method": "twa", **follow_overrides}
     if start == "best":
-        return best_start_run(robot, path, q0, **overrides)
+        return best_start_run(
+            robot, path, q0, progress=progress, point_progress=point_progress, **overrides
+        )
     if start == "global":
         return global_start(robot, path), None
     settings = Settings().with_overrides(**overrides)

@@ -387,9 +387,17 @@ def plot_joints(
         _limit_bands(ax, items[0].lower[j] * scale, items[0].upper[j] * scale, margin, values)
         for r, y, label in zip(items, values, names, strict=True):
             _line(ax, r.t, y, lw=1.2, label=label)
-        ax.set_title(jnames[j], fontsize="medium")
+        ax.set_title(jnames[j], fontsize="medium", y=1.0)  # fixed: no title search
         ax.set_ylabel(f"[{unit}]")
     return _finish(fig, axes, "Joint positions", items, title, path, legend=True)
+
+
+def _joint_speed(result: Result, j: int) -> np.ndarray:
+    """Column ``j`` of :attr:`Result.qd` ``(N,)`` [rad/s] or [m/s] — the same
+    ``np.gradient`` on the one joint, so a long run never holds the ``(N, n)`` speeds."""
+    if len(result) < 2:
+        return np.zeros(len(result))
+    return np.gradient(result.q[:, j], result.t)
 
 
 def plot_joint_velocities(
@@ -440,11 +448,11 @@ def plot_joint_velocities(
         scale = np.degrees(1.0) if (rev[j] and degrees) else 1.0
         unit = ("deg/s" if degrees else "rad/s") if rev[j] else "m/s"
         for r, label in zip(items, names, strict=True):
-            _line(ax, r.t, r.qd[:, j] * scale, lw=1.2, label=label)
+            _line(ax, r.t, _joint_speed(r, j) * scale, lw=1.2, label=label)
         if bound is not None:
             for sign in (1.0, -1.0):
                 ax.axhline(sign * bound[j] * scale, color="tab:red", ls="--", lw=0.8)
-        ax.set_title(jnames[j], fontsize="medium")
+        ax.set_title(jnames[j], fontsize="medium", y=1.0)  # fixed: no title search
         ax.set_ylabel(f"[{unit}]")
     return _finish(fig, axes, "Joint velocities", items, title, path, legend=True)
 
@@ -490,7 +498,7 @@ def plot_indices(
     for ax, (attr, name) in zip(axes, series, strict=True):
         for r, label in zip(items, names, strict=True):
             _line(ax, r.t, _finite(getattr(r, attr)), lw=1.2, label=label)
-        ax.set_title(name, fontsize="medium")
+        ax.set_title(name, fontsize="medium", y=1.0)  # fixed: no title search
         if log and attr != "mom":
             ax.set_yscale("log")
     if omega_o is not None:
@@ -541,7 +549,7 @@ def plot_sub_displacements(
             if log:
                 values[values <= 0] = np.nan
             _line(ax, r.t, values, lw=1.2, label=label)
-        ax.set_title(_SUB_TITLES.get(key, key), fontsize="medium")
+        ax.set_title(_SUB_TITLES.get(key, key), fontsize="medium", y=1.0)  # fixed: no title search
         ax.set_ylabel("[rad]")
         if log:
             ax.set_yscale("log")
@@ -584,13 +592,14 @@ def save_standard_plots(
     out = Path(out_dir)
     common = {"labels": labels}
     joint_kw = {"revolute": revolute, "joint_names": joint_names, **common}
-    figures = {
-        "joints": plot_joints(results, **joint_kw),
-        "joint_velocities": plot_joint_velocities(results, **joint_kw),
-        "indices": plot_indices(results, omega_o=omega_o, **common),
-        "sub_displacements": plot_sub_displacements(results, **common),
+    makers = {
+        "joints": lambda: plot_joints(results, **joint_kw),
+        "joint_velocities": lambda: plot_joint_velocities(results, **joint_kw),
+        "indices": lambda: plot_indices(results, omega_o=omega_o, **common),
+        "sub_displacements": lambda: plot_sub_displacements(results, **common),
     }
-    return [save_figure(figures[name], out / f"{prefix}{name}.png") for name in STANDARD_PLOTS]
+    # one figure alive at a time (built, saved, dropped): the peak memory of one, not four
+    return [save_figure(makers[name](), out / f"{prefix}{name}.png") for name in STANDARD_PLOTS]
 
 
 # --------------------------------------------------------------------------- redundancy map
