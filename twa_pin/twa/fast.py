@@ -29,8 +29,11 @@ reference loop's to rounding (``tests/test_fast.py``: joint trajectories to 1e-1
 
 Backends of the twa core: ``"numpy"`` (python floats, one Pinocchio pass and one LAPACK
 ``dgesv`` per iteration through scipy, always available) and ``"numba"`` (the same arithmetic
-compiled, the optional ``fast`` extra: ``pip install numba``), chosen by :func:`make_kernel`;
-``TWA_PIN_NUMBA=0`` forces the numpy one.
+compiled, the optional ``fast`` extra: ``pip install numba``), chosen by :func:`choose_backend`:
+numba once the process has followed :data:`NUMBA_BREAK_EVEN_POINTS` points (its start-up, the
+import and the first cached call, about 0.6 s, costs what about 15 000 points cost more in
+numpy), numpy before — so a short ``solve`` does not wait for numba and a long run or a search
+of many runs gets it; ``TWA_PIN_NUMBA=1`` forces numba, ``TWA_PIN_NUMBA=0`` numpy.
 
 Where a run's time went, and what removed it (issue 15, ``benchmarks/bench_kernel.py``):
 
@@ -65,6 +68,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 
 import numpy as np
 import pinocchio as pin
@@ -110,15 +114,34 @@ def not_applicable(state: FollowState) -> str | None:
     return None
 
 
+#: Points a process follows before :func:`choose_backend` turns to numba: its start-up (import
+#: and first cached call, about 0.6 s CPU) over the per-point saving against numpy (about 40 µs
+#: a point on the saddle weld, ``benchmarks/bench_kernel.py``).
+NUMBA_BREAK_EVEN_POINTS = 15_000
+_FOLLOWED = [0]  # points followed by the fused kernel in this process so far
+
+
 def numba_available() -> bool:
-    """Whether the numba backend can be used (installed and not disabled)."""
+    """Whether the numba backend can be used (installed and not disabled); numba is not
+    imported to find out."""
     if os.environ.get("TWA_PIN_NUMBA", "1") == "0":
         return False
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
+
+
+def choose_backend(n_points: int) -> str:
+    """``"numba"`` or ``"numpy"`` for a run of ``n_points`` (module docstring): numba when
+    ``TWA_PIN_NUMBA=1``, or when it is available and this process has followed (with this run)
+    at least :data:`NUMBA_BREAK_EVEN_POINTS` points; else numpy. The two give the same
+    trajectory to rounding (``tests/test_fast.py``)."""
+    if not numba_available():
+        return "numpy"
+    _FOLLOWED[0] += int(n_points)
+    if os.environ.get("TWA_PIN_NUMBA") == "1" or _FOLLOWED[0] >= NUMBA_BREAK_EVEN_POINTS:
+        return "numba"
+    return "numpy"
 
 
 def make_kernel(state: FollowState, backend: str | None = None):
@@ -129,7 +152,7 @@ def make_kernel(state: FollowState, backend: str | None = None):
     not apply.
 
     Args:
-        backend: ``"numpy"``, ``"numba"`` or ``None`` (numba when installed).
+        backend: ``"numpy"``, ``"numba"`` or ``None`` (:func:`choose_backend`).
     """
     kernel = check_kernel(state.settings.kernel)
     if kernel == "reference":
@@ -140,7 +163,7 @@ def make_kernel(state: FollowState, backend: str | None = None):
             raise InputError(f"kernel='fast' does not apply: {reason}")
         return None
     if backend is None:
-        backend = "numba" if numba_available() else "numpy"
+        backend = choose_backend(len(state.path))
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r}; known: {', '.join(BACKENDS)}")
     return FastKernel(state, backend)
@@ -178,15 +201,36 @@ MUST_STOP, CAN_CONV, USE_HS, ERROR_ONLY = 1, 2, 4, 8
 _LAPACK = None
 
 
-def _gesv_gesdd():
-    """scipy's LAPACK ``dgesv`` and ``dgesdd``, imported on first use: the same routines as
-    ``np.linalg.solve`` / ``np.linalg.svd``, without numpy.linalg's checks and wrapping (a
-    third of their cost on a 6×6)."""
-    global _LAPACK
-    if _LAPACK is None:
-        from scipy.linalg import lapack
+def _np_gesv(a, b):
+    """``dgesv``'s ``(lu, piv, x, info)`` through ``np.linalg.solve`` (``lu``, ``piv`` not
+    kept; ``info`` 1 on a singular matrix)."""
+    try:
+        return None, None, np.linalg.solve(a, b), 0
+    except np.linalg.LinAlgError:
+        return None, None, None, 1
 
-        _LAPACK = (lapack.dgesv, lapack.dgesdd)
+
+def _np_gesdd(a, compute_uv=0):
+    """``dgesdd``'s ``(u, s, vt, info)`` through ``np.linalg.svd`` (singular values only)."""
+    try:
+        return None, np.linalg.svd(a, compute_uv=False), None, 0
+    except np.linalg.LinAlgError:
+        return None, None, None, 1
+
+
+def _gesv_gesdd():
+    """LAPACK's ``dgesv`` and ``dgesdd``: scipy's, without numpy.linalg's checks and wrapping
+    (a third of their cost on a 6×6), when scipy.linalg is already imported; else numpy's
+    (importing scipy.linalg costs 0.2–0.4 s, the numpy backend's whole run on a 4000-point
+    path: it serves the short runs, :func:`choose_backend`)."""
+    global _LAPACK
+    if _LAPACK is None or (_LAPACK[0] is _np_gesv and "scipy.linalg" in sys.modules):
+        if "scipy.linalg" in sys.modules:
+            from scipy.linalg import lapack
+
+            _LAPACK = (lapack.dgesv, lapack.dgesdd)
+        else:
+            _LAPACK = (_np_gesv, _np_gesdd)
     return _LAPACK
 
 
