@@ -22,7 +22,11 @@ def test_adapted_weights_beat_the_initial_ones(scenario):
     assert sa.trials[0].stage == "initial" and sa.trials[0].number == 0
     assert sum(t.best for t in sa.trials) >= 2
     assert sa.result is not None and len(sa.result) == len(task.path)
-    assert np.allclose(sa.result.weights[0], sa.w) and np.allclose(sa.result.kweights[0], sa.k)
+    # on the stride-20 subsample the run applies 20·w (the full path's gain per metre)
+    scale = task.weight_scale()
+    assert scale == 20.0
+    assert np.allclose(sa.result.weights[0], scale * sa.w)
+    assert np.allclose(sa.result.kweights[0], scale * sa.k)
     changed = {i + 1 for i in np.flatnonzero(~np.isclose(sa.w, sa.w0) | ~np.isclose(sa.k, sa.k0))}
     assert changed <= set(sa.joints)
 
@@ -70,3 +74,19 @@ def test_interrupt_keeps_the_best_so_far(monkeypatch):
     best = [t for t in sa.trials if t.best][-1]
     assert np.allclose(sa.w, best.w) and sa.result is not None
     assert sa.trials_csv().count("\n") == 6  # header + five trials
+
+
+def test_subsample_weights_keep_the_full_paths_gain_per_metre():
+    """Under h once per point a stride-s subsample applies s·w; under h at every iteration
+    (the pages' rule) the weights as given; a weights_fn's weights as it returns them."""
+    from twa_pin.adapt.task import subsample
+
+    task, sc = scenario_task("m710_rectangle_perp", stride=4, turns=1)
+    assert task.path.meta["stride"] == 4
+    assert subsample(task.path, 3).meta["stride"] == 12  # composed
+    assert task.weight_scale() == 4.0
+    assert task.weight_scale({"weights_fn": lambda *a: a[3:]}) == 1.0
+    with redundant_step_default("every"):
+        assert task.weight_scale() == 1.0
+    r = task.run(task.w0, task.k0)
+    assert np.allclose(r.weights[0], 4.0 * task.w0)

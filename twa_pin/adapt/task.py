@@ -8,7 +8,7 @@ their weights and their scores can be compared.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -28,7 +28,9 @@ def subsample(path: ToolPath, stride: int = 1, turns: int = 1) -> ToolPath:
     """Every ``stride``-th point of ``path`` (the last point always kept), run ``turns`` times.
 
     Used to keep tests and searches short: the search runs on a coarse copy of the path and
-    the reproduction evaluates the adapted weights on the full one.
+    the reproduction evaluates the adapted weights on the full one. ``meta["stride"]`` records
+    the stride (composed over repeated subsampling): :meth:`AdaptTask.run` scales the weights
+    by it so that their gain per metre of path is the full path's.
     """
     if int(stride) != stride or stride < 1:
         raise InputError(f"stride must be an integer >= 1, got {stride!r}")
@@ -36,7 +38,8 @@ def subsample(path: ToolPath, stride: int = 1, turns: int = 1) -> ToolPath:
     if idx[-1] != len(path) - 1:
         idx = np.append(idx, len(path) - 1)
     x_ref = None if path.x_ref is None else path.x_ref[idx]
-    short = ToolPath(path.t[idx], path.p[idx], path.e[idx], x_ref, path.name, dict(path.meta))
+    meta = {**path.meta, "stride": int(path.meta.get("stride", 1)) * int(stride)}
+    short = ToolPath(path.t[idx], path.p[idx], path.e[idx], x_ref, path.name, meta)
     return short.repeated(turns) if turns > 1 else short
 
 
@@ -86,10 +89,32 @@ class AdaptTask:
     def run(self, w: ArrayLike, k: ArrayLike, **extra) -> Result:
         """TWA along the path with these weights (``(n,)`` or ``(N, n)`` profiles).
 
+        On a subsampled path (``path.meta["stride"]`` = s > 1) with the secondary term once per
+        point (``redundant_step="first"``), the run applies ``s·w`` and ``s·k``: one point of
+        the subsample stands for s of the full path, so the weights keep the full path's gain
+        per metre and the adapted ones transfer to it (the result records what was applied).
+
         Raises:
             UnreachablePoint: as :func:`twa_pin.twa.follow.follow_path`.
         """
         self.ready()
-        return follow_path(
-            self.robot, self.path, self.q0, method="twa", w=w, k=k, **{**self.overrides, **extra}
+        opts = {**self.overrides, **extra}
+        scale = self.weight_scale(opts)
+        if scale != 1.0:
+            w, k = scale * np.asarray(w, dtype=float), scale * np.asarray(k, dtype=float)
+        return follow_path(self.robot, self.path, self.q0, method="twa", w=w, k=k, **opts)
+
+    def weight_scale(self, overrides: dict | None = None) -> float:
+        """The factor :meth:`run` applies to the weights: 1 but on a subsample with the
+        first-iteration rule, and 1 with a ``weights_fn`` (chapter 6's per-point weights are
+        the function's, applied as it returns them)."""
+        opts = self.overrides if overrides is None else overrides
+        if opts.get("weights_fn") is not None:
+            return 1.0
+        names = {f.name for f in fields(Settings)}
+        rule = (
+            Settings()
+            .with_overrides(**{k: v for k, v in opts.items() if k in names})
+            .redundant_step
         )
+        return float(self.path.meta.get("stride", 1)) if rule == "first" else 1.0
