@@ -564,18 +564,18 @@ def test_python_weyl_bound_never_hides_a_latch_and_equals_the_compiled_one(rng):
 
 
 @pytest.mark.skipif(not fast.numba_available(), reason="numba not installed")
-def test_backend_turns_to_numba_once_its_start_up_pays(monkeypatch):
-    """numpy for the first NUMBA_BREAK_EVEN_POINTS points a process follows, numba after;
-    TWA_PIN_NUMBA=1 / 0 force one."""
+def test_backend_by_run_length_and_search_not_by_history(monkeypatch):
+    """numpy for a single short run, numba from NUMBA_BREAK_EVEN_POINTS points or inside a
+    search of many runs, whatever ran before; TWA_PIN_NUMBA=1 / 0 force one."""
     monkeypatch.delenv("TWA_PIN_NUMBA", raising=False)
-    monkeypatch.setattr(fast, "_FOLLOWED", [0])
     n = fast.NUMBA_BREAK_EVEN_POINTS
-    assert fast.choose_backend(n // 2) == "numpy"
-    assert fast.choose_backend(n // 4) == "numpy"
-    assert fast.choose_backend(n // 4) == "numba"  # the process has now followed n points
-    monkeypatch.setattr(fast, "_FOLLOWED", [0])
-    assert fast.choose_backend(n) == "numba"  # one long run
-    monkeypatch.setattr(fast, "_FOLLOWED", [0])
+    assert fast.choose_backend(n - 1) == "numpy"
+    assert fast.choose_backend(n) == "numba"
+    assert fast.choose_backend(n - 1) == "numpy"  # not turned by the run before
+    with fast.compiled_runs():
+        assert fast.choose_backend(10) == "numba"
+    assert fast.choose_backend(10) == "numpy"
+    assert fast.prefers_compiled(lambda: fast.choose_backend(10))() == "numba"
     monkeypatch.setenv("TWA_PIN_NUMBA", "1")
     assert fast.choose_backend(10) == "numba"
     monkeypatch.setenv("TWA_PIN_NUMBA", "0")

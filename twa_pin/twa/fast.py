@@ -30,10 +30,12 @@ reference loop's to rounding (``tests/test_fast.py``: joint trajectories to 1e-1
 Backends of the twa core: ``"numpy"`` (python floats, one Pinocchio pass and one LAPACK
 ``dgesv`` per iteration through scipy, always available) and ``"numba"`` (the same arithmetic
 compiled, the optional ``fast`` extra: ``pip install numba``), chosen by :func:`choose_backend`:
-numba once the process has followed :data:`NUMBA_BREAK_EVEN_POINTS` points (its start-up, the
-import and the first cached call, about 0.6 s, costs what about 15 000 points cost more in
-numpy), numpy before — so a short ``solve`` does not wait for numba and a long run or a search
-of many runs gets it; ``TWA_PIN_NUMBA=1`` forces numba, ``TWA_PIN_NUMBA=0`` numpy.
+numba for a run of at least :data:`NUMBA_BREAK_EVEN_POINTS` points (its start-up, the import and
+the first cached call, about 0.6 s, costs what about 15 000 points cost more in numpy) and for
+every run of a search of many runs (:func:`compiled_runs`: the adaptations, the start search),
+numpy for a single short run — so a short ``solve`` does not wait for numba. The choice depends
+on the call, never on what ran before in the process; ``TWA_PIN_NUMBA=1`` forces numba,
+``TWA_PIN_NUMBA=0`` numpy.
 
 Where a run's time went, and what removed it (issue 15, ``benchmarks/bench_kernel.py``):
 
@@ -66,9 +68,11 @@ in the numba core.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
-import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import pinocchio as pin
@@ -114,11 +118,33 @@ def not_applicable(state: FollowState) -> str | None:
     return None
 
 
-#: Points a process follows before :func:`choose_backend` turns to numba: its start-up (import
-#: and first cached call, about 0.6 s CPU) over the per-point saving against numpy (about 40 µs
-#: a point on the saddle weld, ``benchmarks/bench_kernel.py``).
+#: Points of a run from which :func:`choose_backend` takes numba: its start-up (import and
+#: first cached call, about 0.6 s CPU) over the per-point saving against numpy (about 40 µs a
+#: point on the saddle weld, ``benchmarks/bench_kernel.py``).
 NUMBA_BREAK_EVEN_POINTS = 15_000
-_FOLLOWED = [0]  # points followed by the fused kernel in this process so far
+_COMPILED_RUNS = [0]  # depth of the compiled_runs blocks being run
+
+
+@contextmanager
+def compiled_runs() -> Iterator[None]:
+    """Within the block every fused run takes numba when available: for searches of many runs
+    (their summed points pay numba's start-up, whatever each run's length)."""
+    _COMPILED_RUNS[0] += 1
+    try:
+        yield
+    finally:
+        _COMPILED_RUNS[0] -= 1
+
+
+def prefers_compiled(fn):
+    """Run ``fn`` inside :func:`compiled_runs` (for the functions that run many paths)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with compiled_runs():
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 def numba_available() -> bool:
@@ -132,14 +158,17 @@ def numba_available() -> bool:
 
 
 def choose_backend(n_points: int) -> str:
-    """``"numba"`` or ``"numpy"`` for a run of ``n_points`` (module docstring): numba when
-    ``TWA_PIN_NUMBA=1``, or when it is available and this process has followed (with this run)
-    at least :data:`NUMBA_BREAK_EVEN_POINTS` points; else numpy. The two give the same
-    trajectory to rounding (``tests/test_fast.py``)."""
+    """``"numba"`` or ``"numpy"`` for a run of ``n_points`` (module docstring): numba when it
+    is available and ``TWA_PIN_NUMBA=1``, or the run has at least
+    :data:`NUMBA_BREAK_EVEN_POINTS` points, or it is part of a :func:`compiled_runs` search;
+    else numpy. The two give the same trajectory to rounding (``tests/test_fast.py``)."""
     if not numba_available():
         return "numpy"
-    _FOLLOWED[0] += int(n_points)
-    if os.environ.get("TWA_PIN_NUMBA") == "1" or _FOLLOWED[0] >= NUMBA_BREAK_EVEN_POINTS:
+    if (
+        os.environ.get("TWA_PIN_NUMBA") == "1"
+        or _COMPILED_RUNS[0] > 0
+        or n_points >= NUMBA_BREAK_EVEN_POINTS
+    ):
         return "numba"
     return "numpy"
 
@@ -198,9 +227,6 @@ P_SIZE = 33
 MUST_STOP, CAN_CONV, USE_HS, ERROR_ONLY = 1, 2, 4, 8
 
 
-_LAPACK = None
-
-
 def _np_gesv(a, b):
     """``dgesv``'s ``(lu, piv, x, info)`` through ``np.linalg.solve`` (``lu``, ``piv`` not
     kept; ``info`` 1 on a singular matrix)."""
@@ -219,19 +245,12 @@ def _np_gesdd(a, compute_uv=0):
 
 
 def _gesv_gesdd():
-    """LAPACK's ``dgesv`` and ``dgesdd``: scipy's, without numpy.linalg's checks and wrapping
-    (a third of their cost on a 6×6), when scipy.linalg is already imported; else numpy's
-    (importing scipy.linalg costs 0.2–0.4 s, the numpy backend's whole run on a 4000-point
-    path: it serves the short runs, :func:`choose_backend`)."""
-    global _LAPACK
-    if _LAPACK is None or (_LAPACK[0] is _np_gesv and "scipy.linalg" in sys.modules):
-        if "scipy.linalg" in sys.modules:
-            from scipy.linalg import lapack
-
-            _LAPACK = (lapack.dgesv, lapack.dgesdd)
-        else:
-            _LAPACK = (_np_gesv, _np_gesdd)
-    return _LAPACK
+    """LAPACK's ``dgesv`` and ``dgesdd`` through numpy.linalg (:func:`_np_gesv`,
+    :func:`_np_gesdd`). Not scipy's, though they skip numpy.linalg's checks (a third of a 6×6
+    call): importing scipy.linalg costs 0.2–0.4 s, the numpy backend's whole run on a
+    4000-point path, and taking scipy's only where it is already loaded would make a result
+    depend on what the process imported before."""
+    return _np_gesv, _np_gesdd
 
 
 def _tilt_py(h, pd, ed):
