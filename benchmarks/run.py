@@ -468,8 +468,10 @@ def main(argv=None) -> int:
     for row in out["csv_read"]:
         print(f"  {row['reader']:>18}: {row['rows']} rows ({row['MB']:.1f} MB) {row['s']:.2f} s")
     print("\n== targets (ratios measured in this run) ==")
-    lines = target_lines(ratios, best_twa_key) + user_target_lines(
-        out["user"], out.get("numba_startup_s")
+    lines = (
+        target_lines(ratios, best_twa_key)
+        + user_target_lines(out["user"], out.get("numba_startup_s"))
+        + refine_target_lines(out.get("refine"))
     )
     for line in lines:
         print("  " + line)
@@ -504,17 +506,19 @@ def user_target_lines(u: dict, numba_startup_s: float | None = None) -> list[str
         f"{c['numba_vs_floor']:.1f} (target ≤ 12): {_ok(c['numba_vs_floor'] <= 12)}",
         f"the same without numba (numpy backend) = {c['numpy_vs_floor']:.0f} (target ≤ 40): "
         f"{_ok(c['numpy_vs_floor'] <= 40)} — python floats between one Pinocchio pass and "
-        "one LAPACK dgesv per iteration (≈ 10 µs an iteration) at 5.2 iterations a point, "
-        "plus an SVD where the latch may fire and one per point for its record (see *Cost "
-        "per path point by kernel*)",
+        "one LAPACK dgesv per iteration through numpy.linalg (≈ 12 µs an iteration, scipy's "
+        "lighter wrapper not imported: 0.2–0.4 s) at 2.00 iterations a point, plus an SVD "
+        "where the latch may fire and one per point for its record (see *Cost per path "
+        "point by kernel*); since h acts once per point this backend serves the single runs "
+        "under 15 000 points, where it beats numba's start-up",
         f"solve --scenario m710_saddle_weld, CPU / bare import ({e[imp]['cpu_s']:.2f} s) = "
         f"{plots:.1f} with plots (target ≤ 8): {_ok(plots <= 8)}; {bare:.1f} with --no-plots "
-        f"(target ≤ 4): {_ok(bare <= 4)} — fixed costs measured in this run: numba start-up "
-        f"(import + first cached call, fresh process) "
-        f"{numba_startup_s if numba_startup_s is not None else float('nan'):.2f} s, the start "
-        f"search's global plan {st['global_plan_s']:.2f} s, matplotlib's import and four "
-        f"figures {plots_cost:.2f} s (plots minus --no-plots); solving the path itself "
-        f"≈ {st['one_run_s'] * 2:.2f} s",
+        f"(target ≤ 4): {_ok(bare <= 4)} — the scenario gives its q0 (no start search) and its "
+        "3659 points take the numpy backend, so numba's start-up (import + first cached call, "
+        f"{numba_startup_s if numba_startup_s is not None else float('nan'):.2f} s in a fresh "
+        f"process) is not paid; matplotlib's import and five figures {plots_cost:.2f} s "
+        "(plots minus --no-plots: its per-axes tick and text work, the lines already "
+        "decimated) is what keeps the plots row above 8",
         f"twa-pin --help CPU / bare import = {helpx:.2f} (target ≤ 1.5): {_ok(helpx <= 1.5)}",
         f"start posture search / one TWA run of the whole path = {st['ratio']:.1f} (target ≤ 2): "
         f"{_ok(st['ratio'] <= 2)} — {st['search_s']:.2f} s, of which the global plan "
@@ -544,11 +548,17 @@ def user_target_lines(u: dict, numba_startup_s: float | None = None) -> list[str
             f"{ratio:.2f} (target ≥ 3): {_ok(ratio >= 3)}; IK included on both sides "
             f"{row['with_ik_baseline_vs_project']:.2f}; same optimum: {row['same_cost']}"
         )
-    out.append(
-        "planner quality (target 5, a continuous refinement of the global plan): not done "
-        "in this issue — no refinement step exists yet, so (a) and (b) are not measured"
-    )
     return out
+
+
+def refine_target_lines(refine: dict | None) -> list[str]:
+    """Target 5 of issue 15 from ``benchmarks/bench_refine.py``'s criteria lines."""
+    if not refine:
+        return ["planner quality (target 5): not measured in this run"]
+    return [
+        f"planner quality (target 5, the refined global plan; bench_refine.py): {line.strip()}"
+        for line in refine["criteria"]
+    ]
 
 
 def user_markdown(u: dict) -> list[str]:
@@ -670,7 +680,8 @@ def target_lines(r: dict, best_key: str) -> list[str]:
     else:
         out.append("pink solve_ik: not measured (pink not installed)")
     out += [
-        f"saddle weld (2 turns, 1 mm), twa: {r['saddle_weld_s']:.3f} s (target ≤ "
+        f"saddle weld (2 turns, 1 mm), twa, the default backend (numpy below 15 000 points): "
+        f"{r['saddle_weld_s']:.3f} s (target ≤ "
         f"{TARGETS['saddle_weld_s']} s): {_ok(r['saddle_weld_s'] <= TARGETS['saddle_weld_s'])}",
         f"time({r['scaling_points'][1]} points) / time({r['scaling_points'][0]} points) = "
         f"{r['scaling']:.2f} (target ≤ {TARGETS['scaling_16000_vs_2000']}): "
