@@ -25,7 +25,7 @@ from ..errors import InputError, Interrupted
 
 def register(subparsers) -> None:
     """Add the ``adapt`` subcommand (picked up by :func:`twa_pin.cli.build_parser`)."""
-    from .common import add_solve_options
+    from .common import add_progress_options, add_solve_options
 
     p = subparsers.add_parser("adapt", help="adapt the TWA weights (thesis chapters 5-6)")
     add_solve_options(p)
@@ -44,19 +44,7 @@ def register(subparsers) -> None:
                    help="dynamic: joint speed requirement [deg/s] [45]")  # fmt: skip
     p.add_argument("--max-ps", type=float, default=20.0,
                    help="dynamic: omega_ps requirement [20]")  # fmt: skip
-    p.add_argument(
-        "--no-progress",
-        "-q",
-        "--quiet",
-        action="store_true",
-        help="no progress bar (it is off anyway without a TTY)",
-    )
-    p.add_argument(
-        "-v",
-        "--verbose",
-        action="store_true",
-        help="print the CPU and wall time of each phase (to stderr)",
-    )
+    add_progress_options(p, no_progress_alias=True)
     p.set_defaults(func=cmd_adapt)
 
 
@@ -124,7 +112,7 @@ def cmd_adapt(args) -> int:
                     joints=joints,
                     rounds=args.rounds,
                     lsm=LSMSettings(max_evals=args.max_evals),
-                    progress=not args.no_progress,
+                    progress=not args.quiet,
                 )
             result, interrupted, message = sa.result, sa.interrupted, sa.message
             extra = {"adaptation": sa.as_dict()}
@@ -151,7 +139,7 @@ def cmd_adapt(args) -> int:
                     ),
                     window=args.window,
                     max_rounds=args.max_rounds,
-                    progress=not args.no_progress,
+                    progress=not args.quiet,
                 )
             result, interrupted, message = da.result, da.interrupted, da.message
             extra = {"adaptation": da.as_dict()}

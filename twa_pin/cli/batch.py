@@ -108,7 +108,7 @@ def cmd_batch(args) -> int:
                     jobs,
                     scheduler=args.scheduler,
                     workers=args.workers,
-                    progress=not args.no_progress,
+                    progress=not args.quiet,
                 )
         except Interrupted as exc:  # workers stopped; the rows finished so far are kept
             if exc.partial is not None and exc.partial.rows:
@@ -140,23 +140,13 @@ def cmd_batch(args) -> int:
 
 def register(subparsers) -> None:
     """Add ``batch`` to the ``twa-pin`` subcommands."""
+    from .common import add_progress_options
+
     p = subparsers.add_parser("batch", help="run a JSON file of jobs (local processes or Dask)")
     p.add_argument("file", help='JSON: a list of jobs or {"defaults": {...}, "jobs": [...]}')
     p.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786)")
     p.add_argument("--workers", type=int, help="local worker processes [CPU count]")
     p.add_argument("--out", required=True, help="output folder (batch.csv)")
     p.add_argument("--force", action="store_true", help="write into a non-empty output folder")
-    p.add_argument(
-        "--no-progress",
-        "-q",
-        "--quiet",
-        action="store_true",
-        help="no progress bar",
-    )
-    p.add_argument(
-        "-v",
-        "--verbose",
-        action="store_true",
-        help="print the CPU and wall time of each phase (to stderr)",
-    )
+    add_progress_options(p, no_progress_alias=True, quiet_help="no progress bar")
     p.set_defaults(func=cmd_batch)

@@ -527,14 +527,16 @@ def bar_callbacks(bar, prefix: str = ""):
 # --------------------------------------------------------------------------- progress and timing
 
 
-def add_progress_options(p: argparse.ArgumentParser) -> None:
-    """``--quiet`` (no progress bar) and ``--verbose`` (the time of each phase)."""
-    p.add_argument(
-        "-q",
-        "--quiet",
-        action="store_true",
-        help="no progress bar (it is off anyway without a TTY)",
-    )
+def add_progress_options(
+    p: argparse.ArgumentParser,
+    *,
+    no_progress_alias: bool = False,
+    quiet_help: str = "no progress bar (it is off anyway without a TTY)",
+) -> None:
+    """``--quiet`` (no progress bar, ``args.quiet``; also ``--no-progress`` where a command
+    had that name first) and ``--verbose`` (the time of each phase)."""
+    flags = ("--no-progress", "-q", "--quiet") if no_progress_alias else ("-q", "--quiet")
+    p.add_argument(*flags, dest="quiet", action="store_true", help=quiet_help)
     p.add_argument(
         "-v",
         "--verbose",
