@@ -575,7 +575,7 @@ def test_backend_by_run_length_and_search_not_by_history(monkeypatch):
     with fast.compiled_runs():
         assert fast.choose_backend(10) == "numba"
     assert fast.choose_backend(10) == "numpy"
-    assert fast.prefers_compiled(lambda: fast.choose_backend(10))() == "numba"
+    assert fast.compiled_runs()(lambda: fast.choose_backend(10))() == "numba"  # as decorator
     monkeypatch.setenv("TWA_PIN_NUMBA", "1")
     assert fast.choose_backend(10) == "numba"
     monkeypatch.setenv("TWA_PIN_NUMBA", "0")

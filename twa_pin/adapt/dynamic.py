@@ -59,7 +59,7 @@ from ..display import fmt, html_table, text_headline
 from ..errors import InputError, UnreachablePoint
 from ..model.kinematics import indices_from_sigma, tcp_kinematics
 from ..model.robot import Robot
-from ..twa.fast import prefers_compiled
+from ..twa.fast import compiled_runs
 from ..twa.result import Result
 from .task import AdaptTask
 
@@ -464,7 +464,7 @@ def _badness(result: Result | None, req: Requirements, complete: bool) -> tuple:
     return (0, out, ex)
 
 
-@prefers_compiled
+@compiled_runs()
 def dynamic_adapt(
     task: AdaptTask,
     *,

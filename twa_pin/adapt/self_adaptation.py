@@ -27,7 +27,7 @@ import numpy as np
 
 from ..display import fmt, html_table, text_headline
 from ..errors import UnreachablePoint
-from ..twa.fast import prefers_compiled
+from ..twa.fast import compiled_runs
 from ..twa.result import Result
 from .iws import IWSReport, iws
 from .jtpea import K_SWITCH, NEAR_LIMIT, Score, evaluate
@@ -223,7 +223,7 @@ def _bar(total: int, progress: bool):
     return tqdm(total=total, desc="self-adaptation", unit="trial", disable=not enabled)
 
 
-@prefers_compiled
+@compiled_runs()
 def self_adapt(
     task: AdaptTask,
     *,

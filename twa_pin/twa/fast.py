@@ -68,7 +68,6 @@ in the numba core.
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 from collections.abc import Iterator
@@ -128,23 +127,13 @@ _COMPILED_RUNS = [0]  # depth of the compiled_runs blocks being run
 @contextmanager
 def compiled_runs() -> Iterator[None]:
     """Within the block every fused run takes numba when available: for searches of many runs
-    (their summed points pay numba's start-up, whatever each run's length)."""
+    (their summed points pay numba's start-up, whatever each run's length). Also a decorator:
+    ``@compiled_runs()``."""
     _COMPILED_RUNS[0] += 1
     try:
         yield
     finally:
         _COMPILED_RUNS[0] -= 1
-
-
-def prefers_compiled(fn):
-    """Run ``fn`` inside :func:`compiled_runs` (for the functions that run many paths)."""
-
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        with compiled_runs():
-            return fn(*args, **kwargs)
-
-    return wrapper
 
 
 def numba_available() -> bool:

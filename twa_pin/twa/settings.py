@@ -6,7 +6,6 @@ One dataclass for every run of :func:`twa_pin.twa.follow.follow_path`; copies ar
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -51,17 +50,11 @@ def redundant_step_default(rule: str) -> Iterator[None]:
         _REDUNDANT_DEFAULT[0] = before
 
 
-def literal_line_9(fn):
-    """Run ``fn`` with ``redundant_step="every"`` as the default: the thesis's reproduction
-    pages run Algorithm 3.1's line 9 literally (h at every iteration), the rule under which the
-    saddle weld was calibrated (docs/conventions.md)."""
-
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        with redundant_step_default("every"):
-            return fn(*args, **kwargs)
-
-    return wrapper
+#: Decorator (and context manager): run with ``redundant_step="every"`` as the default. The
+#: thesis's reproduction pages run Algorithm 3.1's line 9 literally (h at every iteration), the
+#: rule under which the saddle weld was calibrated (docs/conventions.md). A
+#: :func:`contextlib.contextmanager` object is a ``ContextDecorator``: each call enters anew.
+literal_line_9 = redundant_step_default("every")
 
 
 def check_kernel(kernel: str) -> str:
