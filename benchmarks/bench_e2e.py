@@ -33,8 +33,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 import bench_user  # noqa: E402
 
-BARE = ["-c", "import pinocchio, numpy"]
-SOLVE = ["-m", "twa_pin.cli", "solve", "--scenario", "m710_saddle_weld", "--force"]
+SOLVE = bench_user.SOLVE
 _PHASE = re.compile(
     r"^phase (.+?): ([0-9.]+) s CPU .*?, ([0-9.]+) s wall, peak RSS (.+?) ([0-9.]+) MiB$"
 )
@@ -65,17 +64,7 @@ def verbose_phases(argv: list[str]) -> tuple[dict, dict]:
 def commands(repeat: int = 3) -> dict:
     """The bare import, ``--help`` and the scenario's solve with / without plots."""
     tmp = Path(tempfile.mkdtemp(prefix="twa_e2e_"))
-    cases = {
-        "bare import (python -c 'import pinocchio, numpy')": BARE,
-        "twa-pin --help": ["-m", "twa_pin.cli", "--help"],
-        "solve --scenario m710_saddle_weld (plots)": [*SOLVE, "--out", str(tmp / "a")],
-        "solve --scenario m710_saddle_weld --no-plots": [
-            *SOLVE,
-            "--out",
-            str(tmp / "b"),
-            "--no-plots",
-        ],  # fmt: skip
-    }
+    cases = bench_user.e2e_cases(tmp)
     bench_user.child(cases["solve --scenario m710_saddle_weld (plots)"])  # warm the numba cache
     out = {}
     for _ in range(repeat):  # interleaved, so a load spike hits every command alike
@@ -83,13 +72,7 @@ def commands(repeat: int = 3) -> dict:
             row = bench_user.child(argv)
             if name not in out or row["cpu_s"] < out[name]["cpu_s"]:
                 out[name] = row
-    base = out["bare import (python -c 'import pinocchio, numpy')"]["cpu_s"]
-    for name, row in out.items():
-        row["x_import"] = row["cpu_s"] / base
-        print(
-            f"  {name}: {row['cpu_s']:.2f} s CPU = {row['x_import']:.2f}× the bare import "
-            f"({row['wall_s']:.2f} s wall, peak RSS {row['rss_mib']:.0f} MiB)"
-        )
+    bench_user.print_ratios(out)
     phases, _ = verbose_phases([*SOLVE, "--out", str(tmp / "c")])
     out["solve_phases"] = phases
     for name, (cpu, _) in phases.items():

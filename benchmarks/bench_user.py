@@ -108,30 +108,43 @@ def _best(argv, repeat, cwd=None) -> dict:
     return min(rows, key=lambda r: r["cpu_s"])
 
 
-def end_to_end(repeat=2) -> dict:
-    """Whole commands against the bare import (module docstring)."""
-    tmp = Path(tempfile.mkdtemp(prefix="twa_e2e_"))
-    solve = ["-m", "twa_pin.cli", "solve", "--scenario", "m710_saddle_weld", "--force"]
-    cases = {
-        "bare import (python -c 'import pinocchio, numpy')": ["-c", "import pinocchio, numpy"],
+#: The bare import every end-to-end ratio is taken against, and the scenario's solve.
+BARE_NAME = "bare import (python -c 'import pinocchio, numpy')"
+SOLVE = ["-m", "twa_pin.cli", "solve", "--scenario", "m710_saddle_weld", "--force"]
+
+
+def e2e_cases(tmp: Path) -> dict[str, list[str]]:
+    """The commands of the end-to-end rows (argv after ``python``), outputs under ``tmp``."""
+    return {
+        BARE_NAME: ["-c", "import pinocchio, numpy"],
         "twa-pin --help": ["-m", "twa_pin.cli", "--help"],
-        "solve --scenario m710_saddle_weld (plots)": [*solve, "--out", str(tmp / "a")],
+        "solve --scenario m710_saddle_weld (plots)": [*SOLVE, "--out", str(tmp / "a")],
         "solve --scenario m710_saddle_weld --no-plots": [
-            *solve,
+            *SOLVE,
             "--out",
             str(tmp / "b"),
             "--no-plots",
         ],  # fmt: skip
     }
-    child(cases["solve --scenario m710_saddle_weld (plots)"])  # warm the numba cache
-    out = {name: _best(argv, repeat) for name, argv in cases.items()}
-    base = out["bare import (python -c 'import pinocchio, numpy')"]["cpu_s"]
+
+
+def print_ratios(out: dict) -> None:
+    """Add ``x_import`` (CPU / the bare import's) to every row of ``out`` and print it."""
+    base = out[BARE_NAME]["cpu_s"]
     for name, row in out.items():
         row["x_import"] = row["cpu_s"] / base
         print(
-            f"  {name}: {row['cpu_s']:.2f} s CPU = {row['x_import']:.1f}× the bare import "
+            f"  {name}: {row['cpu_s']:.2f} s CPU = {row['x_import']:.2f}× the bare import "
             f"({row['wall_s']:.2f} s wall, peak RSS {row['rss_mib']:.0f} MiB)"
         )
+
+
+def end_to_end(repeat=2) -> dict:
+    """Whole commands against the bare import (module docstring)."""
+    cases = e2e_cases(Path(tempfile.mkdtemp(prefix="twa_e2e_")))
+    child(cases["solve --scenario m710_saddle_weld (plots)"])  # warm the numba cache
+    out = {name: _best(argv, repeat) for name, argv in cases.items()}
+    print_ratios(out)
     return out
 
 
