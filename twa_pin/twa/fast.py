@@ -216,30 +216,14 @@ P_SIZE = 33
 MUST_STOP, CAN_CONV, USE_HS, ERROR_ONLY = 1, 2, 4, 8
 
 
-def _np_gesv(a, b):
-    """``dgesv``'s ``(lu, piv, x, info)`` through ``np.linalg.solve`` (``lu``, ``piv`` not
-    kept; ``info`` 1 on a singular matrix)."""
+def _solve6(a, b):
+    """``np.linalg.solve(a, b)``, or ``None`` on a singular ``a``. numpy.linalg, not scipy's
+    LAPACK wrappers (which skip numpy's checks, a third of a 6×6 call): importing scipy.linalg
+    costs 0.2–0.4 s, the numpy backend's whole run on a 4000-point path."""
     try:
-        return None, None, np.linalg.solve(a, b), 0
+        return np.linalg.solve(a, b)
     except np.linalg.LinAlgError:
-        return None, None, None, 1
-
-
-def _np_gesdd(a, compute_uv=0):
-    """``dgesdd``'s ``(u, s, vt, info)`` through ``np.linalg.svd`` (singular values only)."""
-    try:
-        return None, np.linalg.svd(a, compute_uv=False), None, 0
-    except np.linalg.LinAlgError:
-        return None, None, None, 1
-
-
-def _gesv_gesdd():
-    """LAPACK's ``dgesv`` and ``dgesdd`` through numpy.linalg (:func:`_np_gesv`,
-    :func:`_np_gesdd`). Not scipy's, though they skip numpy.linalg's checks (a third of a 6×6
-    call): importing scipy.linalg costs 0.2–0.4 s, the numpy backend's whole run on a
-    4000-point path, and taking scipy's only where it is already loaded would make a result
-    depend on what the process imported before."""
-    return _np_gesv, _np_gesdd
+        return None
 
 
 def _tilt_py(h, pd, ed):
@@ -306,8 +290,8 @@ def _step_py(j, err, ql, mid, w, hs, eps, max_step):
         e0, e1, e2, e3, e4, e5 = hs
         ss = a0 * e0 + a1 * e1 + a2 * e2 + a3 * e3 + a4 * e4 + a5 * e5
     rhs = np.array([[dx, 0.0], [dy, 0.0], [dz, 0.0], [tx, ux], [ty, uy], [tz, uz]])
-    x, info = _gesv_gesdd()[0](j, rhs)[2:]
-    if info != 0:
+    x = _solve6(j, rhs)
+    if x is None:
         return None
     (b0, c0), (b1, c1), (b2, c2), (b3, c3), (b4, c4), (b5, c5) = x.tolist()
     n1 = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3 + b4 * b4 + b5 * b5)
@@ -1103,12 +1087,11 @@ class FastKernel:
         return self._kin
 
     def sigma(self) -> np.ndarray:
-        """Singular values of the cached Jacobian (one SVD per posture, LAPACK's ``dgesdd``
-        as ``np.linalg.svd``); the Jacobian and its values are kept for :meth:`_cannot_fire`."""
+        """Singular values of the cached Jacobian (one SVD per posture, ``np.linalg.svd``); the
+        Jacobian and its values are kept for :meth:`_cannot_fire`."""
         if self._sigma is None:
             jac = self._kin[0]
-            s, info = _gesv_gesdd()[1](jac, compute_uv=0)[1::2]
-            self._sigma = s if info == 0 else np.linalg.svd(jac, compute_uv=False)
+            self._sigma = np.linalg.svd(jac, compute_uv=False)
             self._j0, self._s0 = jac, self._sigma.tolist()
         return self._sigma
 
