@@ -8,7 +8,7 @@ settings w = k = 0.01 from a fixed start, divided by its points; the start searc
   chain's kinematics itself, one compiled call per 256 points;
 * **numba, Pinocchio pass** (``TWA_PIN_CHAIN=0``): the point core called once per iteration,
   ``computeFrameJacobian`` + ``updateFramePlacement`` from Python between calls;
-* **numpy** (``TWA_PIN_NUMBA=0``): the python-float core, LAPACK through numpy/scipy.
+* **numpy** (``TWA_PIN_NUMBA=0``): the python-float core, LAPACK through numpy.linalg.
 
 Where the time goes: each row is also run with w = k = 0 at exactly 2 and 4 iterations a
 point: neither takes singular values per iteration (the latch stays off), so the two give the

@@ -28,7 +28,7 @@ the antiparallel tool axis of :func:`twa_pin.model.frames.tilt_vector`. The resu
 reference loop's to rounding (``tests/test_fast.py``: joint trajectories to 1e-10).
 
 Backends of the twa core: ``"numpy"`` (python floats, one Pinocchio pass and one LAPACK
-``dgesv`` per iteration through scipy, always available) and ``"numba"`` (the same arithmetic
+``dgesv`` per iteration through numpy.linalg, always available) and ``"numba"`` (the same arithmetic
 compiled, the optional ``fast`` extra: ``pip install numba``), chosen by :func:`choose_backend`:
 numba for a run of at least :data:`NUMBA_BREAK_EVEN_POINTS` points (its start-up, the import and
 the first cached call, about 0.6 s, costs what about 15 000 points cost more in numpy) and for
